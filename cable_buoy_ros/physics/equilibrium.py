@@ -1,0 +1,298 @@
+"""Static equilibrium of the cable–buoy system in a uniform current (section 3).
+
+The equilibrium plane is the vertical plane of the current; ``x`` runs
+downstream from the anchor, ``z`` up.  ``S`` is the unstretched arc length
+from the anchor (0) to the buoy (L) and ``theta`` the inclination of the
+tangent from the horizontal.  Tangential drag is neglected as in the paper
+(``C_DT`` is 1–3 % of ``C_DN``).
+
+Every function accepts a scalar speed or an array of speeds (a vectorised
+sweep); arrays of the solution then carry the speeds on their leading axes
+and the arc length on the last one.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .parameters import InfeasibleSystemError, ParameterError, SystemParameters
+
+__all__ = [
+    "MAX_CURRENT_SPEED",
+    "Equilibrium",
+    "ClosedFormComparison",
+    "solve_equilibrium",
+    "closed_form_equilibrium",
+    "compare_closed_form",
+]
+
+MAX_CURRENT_SPEED = 10.0
+"""Largest current speed accepted [m/s]; faster is a sensor fault, not an ocean."""
+
+DEFAULT_STEPS = 48
+"""RK4 steps from buoy to anchor; the tests show 1e-9 relative error against LSODA/DOP853."""
+
+
+@dataclass(frozen=True)
+class Equilibrium:
+    """Equilibrium tension, angle, curvature and shape along the cable.
+
+    Arrays run over arc length, anchor (index 0) to buoy (index -1).
+    ``horizontal`` and ``vertical`` include the elastic stretch P/EA.
+    """
+
+    speed: float | np.ndarray
+    arc_length: np.ndarray
+    tension: np.ndarray
+    angle: np.ndarray
+    curvature: np.ndarray
+    horizontal: np.ndarray
+    vertical: np.ndarray
+    buoy_drag: float | np.ndarray
+
+    @property
+    def tension_at_buoy(self):
+        """P^L [N]."""
+        return self.tension[..., -1]
+
+    @property
+    def tension_at_anchor(self):
+        """P(0) [N]."""
+        return self.tension[..., 0]
+
+    @property
+    def angle_at_buoy(self):
+        """theta^L [rad]."""
+        return self.angle[..., -1]
+
+    @property
+    def angle_at_anchor(self):
+        """theta(0) [rad]."""
+        return self.angle[..., 0]
+
+    @property
+    def curvature_at_buoy(self):
+        """K^L [1/m]."""
+        return self.curvature[..., -1]
+
+    @property
+    def buoy_offset(self):
+        """(downstream, up) position of the buoy relative to the anchor [m]."""
+        return self.horizontal[..., -1], self.vertical[..., -1]
+
+
+@dataclass(frozen=True)
+class ClosedFormComparison:
+    """Deviation of the closed form (eqs 17–20) from the numerical solution.
+
+    Deviations are the largest relative differences along the cable of the
+    angle and of the tension.  ``valid`` requires eq (21), R_w > 2, and both
+    deviations within the paper's stated accuracy (2 % angle, 0.4 % tension)
+    scaled by ``tolerance_factor``.
+    """
+
+    angle_deviation: float
+    tension_deviation: float
+    weight_ratio: float
+    valid: bool
+
+
+def _check_speed(speed) -> np.ndarray:
+    speed_array = np.asarray(speed, dtype=float)
+    if not np.all(np.isfinite(speed_array)):
+        raise ParameterError(f"current speed {speed!r} is not finite")
+    if np.any(speed_array < 0.0) or np.any(speed_array > MAX_CURRENT_SPEED):
+        raise ParameterError(
+            f"current speed {speed!r} m/s is out of range: must be >= 0 and <= "
+            f"{MAX_CURRENT_SPEED:g} m/s")
+    return speed_array
+
+
+def _buoy_end(system: SystemParameters, speed):
+    """Tension and angle at S = L from the buoy's force balance, P^L and theta^L."""
+    drag = system.buoy_drag(speed)
+    net_buoyancy = system.net_buoyancy
+    return np.hypot(net_buoyancy, drag), np.arctan2(net_buoyancy, drag), drag
+
+
+def solve_equilibrium(system: SystemParameters, speed, steps: int = DEFAULT_STEPS) -> Equilibrium:
+    """Integrate eqs (15)–(16) from the buoy to the anchor.
+
+    ``dP/dS = m_e g sin(theta)``, ``P dtheta/dS = m_e g cos(theta) + q sin^2(theta)``
+    with ``q = rho_f C_D D V|V| / 2`` (eq 16 with ``V_n = -V sin(theta)``),
+    started at the buoy where ``P^L = sqrt((B - W)^2 + H^2)`` and
+    ``tan(theta^L) = (B - W)/H``; classical RK4 on a uniform grid.
+
+    Parameters
+    ----------
+    system : SystemParameters
+    speed : float or array_like
+        Current speed(s) V >= 0 [m/s].
+    steps : int
+        Number of RK4 steps (arc-length intervals).
+
+    Raises
+    ------
+    InfeasibleSystemError
+        If B - W does not exceed the cable weight in water, or if the current
+        pulls the cable down to the seabed (theta <= 0 at the anchor).
+    ParameterError
+        If the speed is not finite or outside [0, 10] m/s.
+    """
+    system.check_feasible()
+    speed_array = _check_speed(speed)
+    scalar = speed_array.ndim == 0
+    weight = system.cable_wet_weight_per_length
+    drag_per_length = system.cable_drag_per_length(speed_array)
+    tension_buoy, angle_buoy, buoy_drag = _buoy_end(system, speed_array)
+    # Scalars go through math (8x faster than numpy on 0-d arrays); sweeps through numpy.
+    if scalar:
+        sin, cos = math.sin, math.cos
+        drag_per_length, tension, angle = float(drag_per_length), float(tension_buoy), \
+            float(angle_buoy)
+    else:
+        sin, cos = np.sin, np.cos
+        tension, angle = tension_buoy, angle_buoy
+
+    def slope(tension, angle):
+        sin_angle = sin(angle)
+        return (weight * sin_angle,
+                (weight * cos(angle) + drag_per_length * sin_angle * sin_angle) / tension)
+
+    step = -system.cable.length / steps
+    tensions, angles = [tension], [angle]
+    for _ in range(steps):
+        k1p, k1a = slope(tension, angle)
+        k2p, k2a = slope(tension + 0.5 * step * k1p, angle + 0.5 * step * k1a)
+        k3p, k3a = slope(tension + 0.5 * step * k2p, angle + 0.5 * step * k2a)
+        k4p, k4a = slope(tension + step * k3p, angle + step * k3a)
+        tension = tension + step / 6.0 * (k1p + 2.0 * k2p + 2.0 * k3p + k4p)
+        angle = angle + step / 6.0 * (k1a + 2.0 * k2a + 2.0 * k3a + k4a)
+        tensions.append(tension)
+        angles.append(angle)
+    tension_profile = np.stack(tensions[::-1], axis=-1)
+    angle_profile = np.stack(angles[::-1], axis=-1)
+    if np.any(angle_profile[..., 0] <= 0.0) or np.any(tension_profile[..., 0] <= 0.0):
+        raise InfeasibleSystemError(
+            f"at current speed {speed!r} m/s the cable reaches the seabed "
+            f"(anchor angle {np.degrees(np.min(angle_profile[..., 0])):.3g} deg <= 0): "
+            "the taut cable-buoy model does not apply")
+    arc_length = np.linspace(0.0, system.cable.length, steps + 1)
+    return _with_shape(system, speed if scalar else speed_array, arc_length, tension_profile,
+                       angle_profile, np.asarray(drag_per_length), buoy_drag)
+
+
+def _with_shape(system, speed, arc_length, tension, angle, drag_per_length, buoy_drag):
+    """Complete an Equilibrium with curvature (eq 16) and the stretched shape."""
+    sin_angle = np.sin(angle)
+    drag = np.asarray(drag_per_length)[..., None] if np.ndim(drag_per_length) else drag_per_length
+    curvature = (system.cable_wet_weight_per_length * np.cos(angle)
+                 + drag * sin_angle**2) / tension
+    stretch = 1.0 + tension / system.cable.axial_stiffness
+    horizontal = cumulative_trapezoid(stretch * np.cos(angle), arc_length)
+    vertical = cumulative_trapezoid(stretch * sin_angle, arc_length)
+    return Equilibrium(speed, arc_length, tension, angle, curvature, horizontal, vertical,
+                       buoy_drag)
+
+
+def cumulative_trapezoid(values: np.ndarray, arc_length: np.ndarray) -> np.ndarray:
+    """int_0^S values dS' on the grid (last axis), starting at 0."""
+    increments = 0.5 * (values[..., 1:] + values[..., :-1]) * np.diff(arc_length)
+    return np.concatenate([np.zeros(values.shape[:-1] + (1,)), np.cumsum(increments, -1)], -1)
+
+
+def _drag_integrals(angle_top, angle_linear, span):
+    """Drag integrals of eqs (18)-(20) along the linearised angle, stable as R -> 0.
+
+    With Delta = theta^L - theta_a(S) = R (L - S) they are
+    ``(9 C_1 - C_2)/R``, ``(3 S_1 - S_2)/R`` and ``(1/R) int_S^L (3 S_1 - S_2) dS'``,
+    written as first and second divided differences times powers of (L - S),
+    with Taylor series where Delta is too small for the differences.
+    """
+    delta = angle_top - angle_linear
+    small = np.abs(delta) < 1e-3
+    safe = np.where(small, 1.0, delta)
+    sin_top, cos_top = np.sin(angle_top), np.cos(angle_top)
+    sin3_top, cos3_top = np.sin(3 * angle_top), np.cos(3 * angle_top)
+    # x-force integrand sin^3 = (3 sin - sin 3)/4 integrates to -(9 cos - cos 3)/12
+    cos_difference = (9 * cos_top - cos3_top) - (9 * np.cos(angle_linear)
+                                                 - np.cos(3 * angle_linear))
+    cos_series = -(9 * sin_top - 3 * sin3_top) + (9 * cos_top - 9 * cos3_top) * delta / 2
+    cos_term = span * np.where(small, cos_series, cos_difference / safe)
+    # z-force integrand sin^2 cos integrates to (3 sin - sin 3)/12
+    sin_difference = (3 * sin_top - sin3_top) - (3 * np.sin(angle_linear)
+                                                 - np.sin(3 * angle_linear))
+    sin_series = (3 * cos_top - 3 * cos3_top) - (-3 * sin_top + 9 * sin3_top) * delta / 2
+    sin_term = span * np.where(small, sin_series, sin_difference / safe)
+    # antiderivative of (3 sin - sin 3) is (-3 cos + cos 3 / 3)
+    antiderivative_difference = (-3 * cos_top + cos3_top / 3) - (-3 * np.cos(angle_linear)
+                                                                 + np.cos(3 * angle_linear) / 3)
+    second_difference = ((3 * sin_top - sin3_top) * delta - antiderivative_difference) / safe**2
+    second_series = (3 * cos_top - 3 * cos3_top) / 2 - (-3 * sin_top + 9 * sin3_top) * delta / 6
+    tension_term = span**2 * np.where(small, second_series, second_difference)
+    return cos_term, sin_term, tension_term
+
+
+def closed_form_equilibrium(system: SystemParameters, speed, arc_length=None) -> Equilibrium:
+    """Approximate closed-form equilibrium, eqs (17)-(20).
+
+    The angle is linearised, eq (17) with l = L, between
+    ``theta^L = atan((B - W)/H)`` and
+    ``theta^0 = atan(((B - W) - m_e g L) / (H + rho_f C_D D L V^2 / 2))``;
+    the tension is eq (20) and the angle follows from eqs (18)-(19).  The
+    drag integrals are evaluated as divided differences so that V -> 0
+    (R -> 0, a vertical cable) is exact.  Eqs (18)-(20) were re-derived
+    from the force balance of the cable above S and dP/dS = m_e g sin(theta);
+    the OCR text of all three is correct.
+    """
+    system.check_feasible()
+    speed_array = _check_speed(speed)
+    if arc_length is None:
+        arc_length = np.linspace(0.0, system.cable.length, DEFAULT_STEPS + 1)
+    length = system.cable.length
+    weight = system.cable_wet_weight_per_length
+    net_buoyancy = system.net_buoyancy
+    _, angle_buoy, buoy_drag = _buoy_end(system, speed_array)
+    drag_per_length = np.asarray(system.cable_drag_per_length(speed_array))
+    angle_anchor = np.arctan2(net_buoyancy - weight * length, buoy_drag + drag_per_length * length)
+    slope = (angle_buoy - angle_anchor) / length                                   # R
+    angle_top, slope, drag, buoy_force = (np.asarray(a)[..., None] for a in
+                                          (angle_buoy, slope, drag_per_length, buoy_drag))
+    span = length - arc_length
+    angle_linear = angle_top - slope * span                                        # eq (17)
+    cos_term, sin_term, tension_term = _drag_integrals(angle_top, angle_linear, span)
+    # drag = rho_f C_D D V^2 / 2, hence rho_f C_D D V^2 / (24 R) = drag / (12 R)
+    horizontal_force = buoy_force - drag / 12.0 * cos_term                        # eq (18)
+    vertical_force = net_buoyancy - weight * span - drag / 12.0 * sin_term       # eq (19)
+    tension = np.sqrt((net_buoyancy - weight * span)**2 + buoy_force**2
+                      + weight * drag / 6.0 * tension_term)                       # eq (20)
+    angle = np.arctan2(vertical_force, horizontal_force)
+    if speed_array.ndim == 0:
+        drag_per_length, buoy_drag = float(drag_per_length), float(buoy_drag)
+    return _with_shape(system, speed, arc_length, tension, angle, drag_per_length, buoy_drag)
+
+
+def compare_closed_form(system: SystemParameters, equilibrium: Equilibrium,
+                        angle_tolerance: float = 0.02,
+                        tension_tolerance: float = 0.004) -> ClosedFormComparison:
+    """Compare eqs (17)–(20) with a numerical equilibrium on its own grid.
+
+    Returns the largest relative angle and tension deviations; the closed
+    form is ``valid`` when R_w > 2 (eq 21) and both deviations are within
+    the tolerances (the paper's 2 % and 0.4 % by default).
+    """
+    closed = closed_form_equilibrium(system, equilibrium.speed, equilibrium.arc_length)
+    angle_deviation = np.max(np.abs(closed.angle - equilibrium.angle) / np.abs(equilibrium.angle),
+                             axis=-1)
+    tension_deviation = np.max(np.abs(closed.tension - equilibrium.tension) / equilibrium.tension,
+                               axis=-1)
+    weight_ratio = system.weight_ratio
+    valid = (weight_ratio > 2.0) & (angle_deviation <= angle_tolerance) \
+        & (tension_deviation <= tension_tolerance)
+    if np.ndim(valid) == 0:
+        return ClosedFormComparison(float(angle_deviation), float(tension_deviation),
+                                    weight_ratio, bool(valid))
+    return ClosedFormComparison(angle_deviation, tension_deviation, weight_ratio, valid)

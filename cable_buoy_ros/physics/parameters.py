@@ -1,0 +1,357 @@
+"""Model inputs of the cable–buoy system, in SI units, validated on construction.
+
+Every input has one dotted name (``cable.length``, ``buoy.mass``, ...), the
+same name the ``mooring_monitor`` node uses for its ROS parameter and the
+``cable-buoy`` CLI reads from a ROS params file.  :data:`PARAMETER_SPECS` is
+the single table of names, defaults (Table 1 of the paper), units, ranges and
+descriptions; the node builds its parameter descriptors from it.
+
+The defaults are Table 1 with a 0.6 m buoy of 50 kg whose displaced volume
+makes the net buoyancy five times the cable's weight in water (``R_w = 5``,
+eq 21).  A sphere of 0.6 m cannot do that (its buoyancy alone is 1137 N while
+``5 m_e g L`` is 1140 N), so the buoy is a 0.6 m drag body with extra buoyant
+volume, as a syntactic-foam buoy in a frame is.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields, replace
+from typing import Any, Mapping
+
+__all__ = [
+    "ParameterError",
+    "InfeasibleSystemError",
+    "ParameterSpec",
+    "PARAMETER_SPECS",
+    "CableParameters",
+    "BuoyParameters",
+    "SystemParameters",
+    "AnalysisSettings",
+    "MODELS",
+    "TABLE1_BUOY_VOLUME",
+    "system_from_mapping",
+    "settings_from_mapping",
+    "to_mapping",
+]
+
+
+class ParameterError(ValueError):
+    """An input value is missing, of the wrong type, non-finite or out of range."""
+
+
+class InfeasibleSystemError(ValueError):
+    """The parameters are valid one by one but admit no taut equilibrium."""
+
+
+MODELS = ("taut", "variable_tension")
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """Name, default, unit, allowed range and meaning of one input.
+
+    ``kind`` is ``"float"``, ``"int"`` or ``"choice"``.  Ranges are inclusive
+    unless ``exclusive_minimum`` is set (strictly positive quantities).
+    """
+
+    name: str
+    default: Any
+    unit: str
+    description: str
+    minimum: float = -math.inf
+    maximum: float = math.inf
+    exclusive_minimum: bool = False
+    kind: str = "float"
+    choices: tuple[str, ...] = ()
+
+    def range_text(self) -> str:
+        if self.kind == "choice":
+            return "one of " + ", ".join(self.choices)
+        low = ">" if self.exclusive_minimum else ">="
+        unit = f" {self.unit}" if self.unit and self.unit != "1" else ""
+        return f"{low} {self.minimum:g} and <= {self.maximum:g}{unit}"
+
+    def validate(self, value: Any) -> Any:
+        """Return ``value`` converted to the spec's type, or raise ParameterError.
+
+        Integers are accepted where floats are meant; booleans never are.
+        """
+        if self.kind == "choice":
+            if not isinstance(value, str) or value not in self.choices:
+                raise ParameterError(
+                    f"{self.name} = {value!r} is not allowed: must be {self.range_text()}")
+            return value
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ParameterError(
+                f"{self.name} = {value!r} has type {type(value).__name__}: must be a number")
+        if self.kind == "int":
+            if isinstance(value, float):
+                if not value.is_integer():
+                    raise ParameterError(f"{self.name} = {value!r} must be an integer")
+                value = int(value)
+        else:
+            value = float(value)
+        if not math.isfinite(value):
+            raise ParameterError(f"{self.name} = {value!r} is not finite")
+        too_low = value <= self.minimum if self.exclusive_minimum else value < self.minimum
+        if too_low or value > self.maximum:
+            raise ParameterError(
+                f"{self.name} = {value!r} is out of range: must be {self.range_text()}")
+        return value
+
+
+# Table 1 buoy: 50 kg, volume chosen so that (rho_f V_B - M) g = 5 m_e g L.
+_TABLE1_CABLE_AREA = math.pi / 4.0 * 0.0155**2
+TABLE1_BUOY_VOLUME = (50.0 + 5.0 * (4104.52 - 1025.0) * _TABLE1_CABLE_AREA * 40.0) / 1025.0
+
+PARAMETER_SPECS: dict[str, ParameterSpec] = {
+    spec.name: spec
+    for spec in (
+        ParameterSpec("cable.length", 40.0, "m", "Unstretched cable length L, anchor to buoy",
+                      0.0, 1.0e5, exclusive_minimum=True),
+        ParameterSpec("cable.diameter", 0.0155, "m", "Cable diameter D (drag and shedding)",
+                      0.0, 10.0, exclusive_minimum=True),
+        ParameterSpec("cable.density", 4104.52, "kg/m^3", "Cable material density rho_c",
+                      0.0, 3.0e4, exclusive_minimum=True),
+        ParameterSpec("cable.axial_stiffness", 3.1e6, "N", "Cable axial stiffness EA",
+                      0.0, 1.0e12, exclusive_minimum=True),
+        ParameterSpec("cable.added_mass_coefficient", 1.0, "1",
+                      "Cable normal added-mass coefficient C_ac", 0.0, 10.0),
+        ParameterSpec("cable.normal_drag_coefficient", 1.05, "1",
+                      "Cable normal drag coefficient C_D", 0.0, 10.0),
+        ParameterSpec("buoy.mass", 50.0, "kg", "Buoy dry mass M", 0.0, 1.0e7),
+        ParameterSpec("buoy.diameter", 0.6, "m", "Buoy diameter d; drag area pi d^2 / 4",
+                      0.0, 100.0, exclusive_minimum=True),
+        ParameterSpec("buoy.volume", TABLE1_BUOY_VOLUME, "m^3",
+                      "Buoy displaced volume V_B; 0 means the sphere of buoy.diameter",
+                      0.0, 1.0e5),
+        ParameterSpec("buoy.drag_coefficient", 0.4, "1", "Buoy drag coefficient C_DB",
+                      0.0, 10.0),
+        ParameterSpec("buoy.added_mass_coefficient", 0.5, "1",
+                      "Buoy added-mass coefficient C_aB", 0.0, 10.0),
+        ParameterSpec("water.density", 1025.0, "kg/m^3", "Water density rho_f",
+                      0.0, 2000.0, exclusive_minimum=True),
+        ParameterSpec("gravity", 9.81, "m/s^2", "Acceleration of gravity g",
+                      0.0, 100.0, exclusive_minimum=True),
+        ParameterSpec("modes.count", 6, "1",
+                      "Number of lowest in-plane and out-of-plane frequencies published",
+                      1, 1000, kind="int"),
+        ParameterSpec("modes.model", "taut", "",
+                      "Frequency model: 'taut' (paper, P and K at buoy values) or "
+                      "'variable_tension' (P(S), K(S) of the numerical equilibrium)",
+                      kind="choice", choices=MODELS),
+        ParameterSpec("viv.strouhal_cable", 0.2, "1", "Strouhal number of the cable",
+                      0.0, 1.0, exclusive_minimum=True),
+        ParameterSpec("viv.strouhal_buoy", 0.2, "1", "Strouhal number of the buoy",
+                      0.0, 1.0, exclusive_minimum=True),
+        ParameterSpec("viv.band", 0.2, "1",
+                      "Relative half-width of the lock-in band around an excitation frequency",
+                      0.0, 1.0, exclusive_minimum=True),
+    )
+}
+
+
+def _check_fields(instance: Any, prefix: str) -> None:
+    for field in fields(instance):
+        spec = PARAMETER_SPECS[f"{prefix}{field.name}"]
+        object.__setattr__(instance, field.name, spec.validate(getattr(instance, field.name)))
+
+
+def _default(name: str) -> Any:
+    return PARAMETER_SPECS[name].default
+
+
+@dataclass(frozen=True)
+class CableParameters:
+    """Cable properties (Table 1 defaults)."""
+
+    length: float = _default("cable.length")
+    diameter: float = _default("cable.diameter")
+    density: float = _default("cable.density")
+    axial_stiffness: float = _default("cable.axial_stiffness")
+    added_mass_coefficient: float = _default("cable.added_mass_coefficient")
+    normal_drag_coefficient: float = _default("cable.normal_drag_coefficient")
+
+    def __post_init__(self) -> None:
+        _check_fields(self, "cable.")
+
+
+@dataclass(frozen=True)
+class BuoyParameters:
+    """Buoy properties; ``volume = 0`` means the sphere of ``diameter``."""
+
+    mass: float = _default("buoy.mass")
+    diameter: float = _default("buoy.diameter")
+    volume: float = _default("buoy.volume")
+    drag_coefficient: float = _default("buoy.drag_coefficient")
+    added_mass_coefficient: float = _default("buoy.added_mass_coefficient")
+
+    def __post_init__(self) -> None:
+        _check_fields(self, "buoy.")
+
+
+@dataclass(frozen=True)
+class SystemParameters:
+    """The whole cable–buoy–water system and its derived quantities (section 2)."""
+
+    cable: CableParameters = CableParameters()
+    buoy: BuoyParameters = BuoyParameters()
+    water_density: float = _default("water.density")
+    gravity: float = _default("gravity")
+
+    def __post_init__(self) -> None:
+        for name, attr in (("water.density", "water_density"), ("gravity", "gravity")):
+            object.__setattr__(self, attr, PARAMETER_SPECS[name].validate(getattr(self, attr)))
+
+    @property
+    def cable_area(self) -> float:
+        """Cross-sectional area A = pi D^2 / 4 [m^2]."""
+        return math.pi / 4.0 * self.cable.diameter**2
+
+    @property
+    def cable_mass_per_length(self) -> float:
+        """m = rho_c A [kg/m]."""
+        return self.cable.density * self.cable_area
+
+    @property
+    def cable_virtual_mass_per_length(self) -> float:
+        """m' = (rho_c + C_ac rho_f) A, mass with normal added mass [kg/m]."""
+        return (self.cable.density + self.cable.added_mass_coefficient * self.water_density) \
+            * self.cable_area
+
+    @property
+    def cable_wet_weight_per_length(self) -> float:
+        """m_e g = (rho_c - rho_f) A g, weight in water [N/m]."""
+        return (self.cable.density - self.water_density) * self.cable_area * self.gravity
+
+    @property
+    def buoy_displaced_volume(self) -> float:
+        """V_B [m^3]: the given volume, or the sphere of the buoy diameter."""
+        return self.buoy.volume or math.pi / 6.0 * self.buoy.diameter**3
+
+    @property
+    def buoy_frontal_area(self) -> float:
+        """A_B = pi d^2 / 4 [m^2]."""
+        return math.pi / 4.0 * self.buoy.diameter**2
+
+    @property
+    def buoyancy(self) -> float:
+        """B = rho_f g V_B [N]."""
+        return self.water_density * self.gravity * self.buoy_displaced_volume
+
+    @property
+    def buoy_weight(self) -> float:
+        """W = M g [N]."""
+        return self.buoy.mass * self.gravity
+
+    @property
+    def net_buoyancy(self) -> float:
+        """B - W [N]."""
+        return self.buoyancy - self.buoy_weight
+
+    @property
+    def weight_ratio(self) -> float:
+        """R_w = (B - W) / (m_e g L), eq (21)."""
+        return self.net_buoyancy / (self.cable_wet_weight_per_length * self.cable.length)
+
+    @property
+    def buoy_virtual_mass(self) -> float:
+        """M' = M + C_aB rho_f V_B [kg]."""
+        return self.buoy.mass + self.buoy.added_mass_coefficient * self.water_density \
+            * self.buoy_displaced_volume
+
+    @property
+    def mass_ratio(self) -> float:
+        """z_1 = M' / (m' L), buoy to cable virtual mass (after eq 30)."""
+        return self.buoy_virtual_mass / (self.cable_virtual_mass_per_length * self.cable.length)
+
+    def buoy_drag(self, speed):
+        """Drag on the buoy in the flow direction, H = rho_f C_DB A_B V|V| / 2 [N] (eqs 12-13)."""
+        return 0.5 * self.water_density * self.buoy.drag_coefficient * self.buoy_frontal_area \
+            * speed * abs(speed)
+
+    def cable_drag_per_length(self, speed):
+        """rho_f C_D D V|V| / 2 [N/m]: normal drag per length on a cable normal to the flow."""
+        return 0.5 * self.water_density * self.cable.normal_drag_coefficient \
+            * self.cable.diameter * speed * abs(speed)
+
+    def check_feasible(self) -> None:
+        """Raise InfeasibleSystemError unless B - W exceeds the cable's weight in water."""
+        cable_weight = self.cable_wet_weight_per_length * self.cable.length
+        if self.net_buoyancy <= cable_weight:
+            raise InfeasibleSystemError(
+                f"net buoyancy B - W = {self.net_buoyancy:.6g} N does not exceed the cable's "
+                f"weight in water m_e g L = {cable_weight:.6g} N: the cable cannot stay taut "
+                f"(R_w = {self.weight_ratio:.4g} <= 1)")
+
+
+@dataclass(frozen=True)
+class AnalysisSettings:
+    """What to compute besides the equilibrium: mode count, model and shedding screen."""
+
+    mode_count: int = _default("modes.count")
+    model: str = _default("modes.model")
+    strouhal_cable: float = _default("viv.strouhal_cable")
+    strouhal_buoy: float = _default("viv.strouhal_buoy")
+    band: float = _default("viv.band")
+
+    def __post_init__(self) -> None:
+        for name, attr in _SETTINGS_NAMES.items():
+            object.__setattr__(self, attr, PARAMETER_SPECS[name].validate(getattr(self, attr)))
+
+
+_SETTINGS_NAMES = {
+    "modes.count": "mode_count",
+    "modes.model": "model",
+    "viv.strouhal_cable": "strouhal_cable",
+    "viv.strouhal_buoy": "strouhal_buoy",
+    "viv.band": "band",
+}
+_SYSTEM_NAMES = {
+    name: name.split(".", 1)[1] if name.startswith(("cable.", "buoy.")) else name.replace(".", "_")
+    for name in PARAMETER_SPECS if name not in _SETTINGS_NAMES
+}
+
+
+def _check_known(mapping: Mapping[str, Any], known) -> None:
+    unknown = sorted(set(mapping) - set(known))
+    if unknown:
+        raise ParameterError(f"unknown parameter(s): {', '.join(map(str, unknown))}")
+
+
+def system_from_mapping(mapping: Mapping[str, Any],
+                        base: SystemParameters | None = None) -> SystemParameters:
+    """Build SystemParameters from dotted names, starting from ``base`` (default Table 1).
+
+    Unknown names raise ParameterError; names of AnalysisSettings are ignored
+    here so one params mapping can feed both constructors.
+    """
+    _check_known(mapping, PARAMETER_SPECS)
+    base = base or SystemParameters()
+    cable = {k.split(".", 1)[1]: v for k, v in mapping.items() if k.startswith("cable.")}
+    buoy = {k.split(".", 1)[1]: v for k, v in mapping.items() if k.startswith("buoy.")}
+    top = {_SYSTEM_NAMES[k]: v for k, v in mapping.items() if k in ("water.density", "gravity")}
+    return replace(base, cable=replace(base.cable, **cable), buoy=replace(base.buoy, **buoy),
+                   **top)
+
+
+def settings_from_mapping(mapping: Mapping[str, Any],
+                          base: AnalysisSettings | None = None) -> AnalysisSettings:
+    """Build AnalysisSettings from dotted names (``modes.*``, ``viv.*``), see system_from_mapping."""
+    _check_known(mapping, PARAMETER_SPECS)
+    base = base or AnalysisSettings()
+    return replace(base, **{attr: mapping[name] for name, attr in _SETTINGS_NAMES.items()
+                            if name in mapping})
+
+
+def to_mapping(system: SystemParameters, settings: AnalysisSettings | None = None) -> dict:
+    """Dotted-name mapping of a parameter set (and settings), the inverse of *_from_mapping."""
+    values: dict[str, Any] = {}
+    for name, attr in _SYSTEM_NAMES.items():
+        owner = system.cable if name.startswith("cable.") else \
+            system.buoy if name.startswith("buoy.") else system
+        values[name] = getattr(owner, attr)
+    if settings is not None:
+        values.update({name: getattr(settings, attr) for name, attr in _SETTINGS_NAMES.items()})
+    return values

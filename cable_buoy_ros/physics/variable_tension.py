@@ -1,0 +1,167 @@
+"""Natural frequencies with the tension and curvature of the numerical equilibrium.
+
+The paper freezes ``P`` and ``K`` at their buoy values (its footnote and
+ref [4] allow them to vary).  This model keeps eqs (22)–(28) but with
+``P(S)`` and ``K(S)`` of the numerical equilibrium:
+
+* out of plane: ``m' U_3,tt = (P U_3,S),S`` with ``M' U_3,tt = -P^L U_3,S`` at the buoy;
+* in plane: the same string plus ``EA K(S) h`` with the uniform dynamic
+  strain ``h = (U_1^L - int K U_2 dS) / L`` and the buoy's tangential
+  equation ``M' U_1,tt = -EA h``.
+
+Discretisation: Rayleigh–Ritz in the taut model's out-of-plane modes
+``sin(eta_j S / L)`` (eq 33), which are exact for uniform tension and
+orthogonal in the mass inner product including the buoy, so the mass
+matrix is diagonal and the stiffness matrix is ``int P phi_i' phi_j' dS``
+by Gauss–Legendre quadrature.  The in-plane problem is the string plus a
+rank-one stretching term and the buoy's axial degree of freedom; its
+frequencies solve the secular equation
+
+    1/(EA/L) - 1/(M' omega^2) + sum_j c_j^2 / (omega_j^2 - omega^2) = 0,
+
+``c_j = int K v_j dS`` over the mass-normalised string modes ``v_j``, with
+the modes beyond the basis replaced by their static contribution
+``int (int_S^L K)^2 / P dS - sum_j c_j^2 / omega_j^2``.  The left side
+increases between consecutive string frequencies, so each bracket holds
+exactly one in-plane frequency, as in the taut model.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+from scipy.interpolate import CubicHermiteSpline
+from scipy.linalg import eigh
+
+from .equilibrium import Equilibrium, cumulative_trapezoid
+from .modes import out_of_plane_eigenvalues
+from .parameters import SystemParameters
+from .roots import bracketed_newton
+
+__all__ = ["variable_tension_eigenvalues", "default_basis_size"]
+
+
+def default_basis_size(mode_count: int) -> int:
+    """Ritz basis size for ``mode_count`` converged modes (see the mesh-convergence test)."""
+    return int(math.ceil(1.25 * mode_count)) + 16
+
+
+def variable_tension_eigenvalues(system: SystemParameters, equilibrium: Equilibrium,
+                                 count: int, basis_size: int | None = None):
+    """Lowest in-plane and out-of-plane eigenvalues with P(S) and K(S).
+
+    Parameters
+    ----------
+    system : SystemParameters
+    equilibrium : Equilibrium
+        A single (not swept) equilibrium; its tension, tension slope
+        ``m_e g sin(theta)`` and curvature are interpolated along the cable.
+    count : int
+        Number of modes of each family.
+    basis_size : int, optional
+        Ritz basis size, default ``default_basis_size(count)``.
+
+    Returns
+    -------
+    in_plane, out_of_plane : ndarray
+        Non-dimensional frequencies eta = omega L sqrt(m' / P^L), the same
+        scale as the taut model, so ``f = eta * frequency_scale``.
+    """
+    basis_size = max(basis_size or default_basis_size(count), count + 1)
+    length = system.cable.length
+    tension_buoy = float(equilibrium.tension_at_buoy)
+    virtual_mass = system.cable_virtual_mass_per_length
+    buoy_mass = system.buoy_virtual_mass
+    mass_ratio = system.mass_ratio
+
+    basis_eta = out_of_plane_eigenvalues(mass_ratio, count=basis_size)
+    # Products of basis slopes oscillate up to 2 eta_max over the cable.
+    xi, weights = _gauss_legendre(32 * (int(basis_eta[-1]) // 32 + 2))
+    arc_length = xi * length
+    tension = CubicHermiteSpline(
+        equilibrium.arc_length, equilibrium.tension,
+        system.cable_wet_weight_per_length * np.sin(equilibrium.angle))(arc_length)
+    curvature = np.interp(arc_length, equilibrium.arc_length, equilibrium.curvature)
+
+    # Basis phi_j(xi) = sin(eta_j xi); generalised mass per mode (diagonal by orthogonality).
+    phase = np.multiply.outer(xi, basis_eta)
+    modal_mass = virtual_mass * length * (0.5 - np.sin(2 * basis_eta) / (4 * basis_eta)) \
+        + buoy_mass * np.sin(basis_eta)**2
+    scale = 1.0 / np.sqrt(modal_mass)
+    slopes = np.cos(phase) * (basis_eta * scale / length)           # d phi_j / dS, mass-normalised
+    stiffness = slopes.T @ ((weights * length * tension)[:, None] * slopes)
+    omega_squared, vectors = eigh(stiffness, driver="evd")
+    frequency_unit = tension_buoy / (virtual_mass * length**2)      # omega^2 per eta^2
+    out_of_plane = np.sqrt(omega_squared[:count] / frequency_unit)
+
+    # Stretching coupling c_j = int K v_j dS of each string mode v_j.
+    basis_coupling = (np.sin(phase) * scale).T @ (weights * length * curvature)
+    coupling = vectors.T @ basis_coupling
+    curvature_integral = cumulative_trapezoid(equilibrium.curvature, equilibrium.arc_length)
+    load_above = np.interp(arc_length, equilibrium.arc_length,
+                           curvature_integral[-1] - curvature_integral)   # int_S^L K dS'
+
+    static = np.sum(weights * length * load_above**2 / tension)
+    residual = static - np.sum(coupling**2 / omega_squared)
+    axial_compliance = length / system.cable.axial_stiffness
+
+    # Secular function in u = eta^2: G(u) = C + sum_j W_j / (U_j - u), with the buoy's axial
+    # inertia as the pole at u = 0 (weight 1/(M' omega^2 per eta^2)) and the string modes above.
+    poles = np.concatenate([[0.0], omega_squared / frequency_unit])
+    pole_weights = np.concatenate([[1.0 / (buoy_mass * frequency_unit)],
+                                   coupling**2 / frequency_unit])
+    constant = axial_compliance + residual
+    axial_u = 1.0 / (buoy_mass * frequency_unit * axial_compliance)
+    in_plane = np.sqrt(_secular_roots(poles, pole_weights, constant, count, axial_u))
+    return in_plane, out_of_plane
+
+
+def _secular_roots(poles, pole_weights, constant, count, axial_u):
+    """The root of ``C + sum_j W_j / (U_j - u)`` between each pair of consecutive poles.
+
+    Solved as ``(b - u)(u - a) G(u)``, which removes the bracket's own poles a and b: it is
+    finite at both ends with signs -W_a (b - a) and +W_b (b - a), so Newton starts well
+    from the end the mode leans to (as in the taut model) and converges in a few steps.
+    """
+    columns = np.arange(count)
+    lower, upper = poles[columns], poles[columns + 1]
+    weight_lower, weight_upper = pole_weights[columns], pole_weights[columns + 1]
+    rest_weights = np.repeat(pole_weights[:, None], count, axis=1)
+    rest_weights[columns, columns] = 0.0
+    rest_weights[columns + 1, columns] = 0.0
+
+    def rest(u):
+        difference = poles[:, None] - u
+        difference[columns, columns] = 1.0
+        difference[columns + 1, columns] = 1.0
+        inverse = rest_weights / difference
+        return constant + np.sum(inverse, axis=0), np.sum(inverse / difference, axis=0)
+
+    def function(u):
+        rest_value, rest_slope = rest(u)
+        above, below = u - lower, upper - u
+        value = below * above * rest_value - weight_lower * below + weight_upper * above
+        slope = (below - above) * rest_value + below * above * rest_slope \
+            + weight_lower + weight_upper
+        return value, slope
+
+    width = upper - lower
+    from_upper = upper - weight_upper * width / (weight_lower + weight_upper
+                                                 - width * rest(upper)[0])
+    from_lower = lower + weight_lower * width / (weight_lower + weight_upper
+                                                 + width * rest(lower)[0])
+    guess = np.where(upper <= axial_u, from_upper,
+                     np.where(lower >= axial_u, from_lower, axial_u))
+    guess = np.where(np.isfinite(guess), guess, 0.5 * (lower + upper))
+    return bracketed_newton(function, lower, upper, -1.0, guess=guess)
+
+
+@lru_cache(maxsize=16)
+def _gauss_legendre(points: int):
+    """Gauss–Legendre nodes and weights on [0, 1] (cached: computing them costs more than
+    the rest of an update)."""
+    nodes, weights = np.polynomial.legendre.leggauss(points)
+    return 0.5 * (nodes + 1.0), 0.5 * weights
+

@@ -142,9 +142,12 @@ def load_params_file(path: str | os.PathLike, node_name: str = "mooring_monitor"
 
     ``node_name`` is a bare node name (matches the node in any namespace) or a
     fully qualified one (``/ns/mooring_monitor``).  Values are returned as parsed,
-    with rcl's typing of plain scalars (ints stay ints, ``1e5`` is a float).  Raises :class:`ParamsFileError`, with a one-line
-    message naming the file, if the file cannot be read, is not valid YAML, its
-    top level is not a mapping, or it has no ``ros__parameters`` for the node.
+    with rcl's typing of plain scalars (ints stay ints, ``1e5`` is a float).
+
+    Raises :class:`ParamsFileError`, with a one-line message naming the file, if the
+    file cannot be read, is not valid YAML, its top level is not a mapping, or it has
+    no ``ros__parameters`` for the node (or several namespaced sections match a bare
+    ``node_name``).
     """
     path = os.fspath(path)
     try:

@@ -113,6 +113,17 @@ def test_nested_and_dotted_keys_are_the_same_names(write):
     assert load_params_file(mixed) == expected
 
 
+def test_name_given_twice_in_a_section_later_wins(write):
+    path = write("""\
+        mooring_monitor:
+          ros__parameters:
+            cable:
+              length: 1.0
+            cable.length: 2.0
+        """)
+    assert load_params_file(path) == {"cable.length": 2.0}
+
+
 def test_values_are_returned_as_parsed(write):
     path = write("""\
         mooring_monitor:
@@ -344,6 +355,7 @@ CROSS_CHECK = """\
         shared: specific
         cable:
           diameter: 0.02
+          density: 1
         cable.density: 4000
         buoy:
           volume: 1.5e-1

@@ -223,7 +223,9 @@ def in_plane_eigenvalues(lambda_squared, mass_ratio, strain, count=None, eta_max
         def function(eta):
             return _in_plane_value_and_slope(eta, lam2, z1, eps)
 
-        guess = _in_plane_guess(function, lower, brackets, np.sqrt(1.0 / (eps * z1)))
+        with np.errstate(divide="ignore"):   # z_1 = 0: no buoy, the resonance is at infinity
+            axial_eta = np.sqrt(1.0 / (eps * z1))
+        guess = _in_plane_guess(function, lower, brackets, axial_eta)
         roots = bracketed_newton(function, lower, brackets, sign, guess=guess)
     if eta_max is not None:
         roots = roots[roots <= eta_max]

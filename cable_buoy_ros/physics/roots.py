@@ -50,6 +50,9 @@ def bracketed_newton(function, lower, upper, lower_sign, xtol=1e-13, maxiter=100
     with np.errstate(divide="ignore", invalid="ignore"):
         for _ in range(maxiter):
             value, derivative = function(x)
+            if value.shape != x.shape:  # parameters of the function broadcast the brackets
+                x, lower, upper, lower_sign = (np.broadcast_to(array, value.shape).copy()
+                                               for array in (x, lower, upper, lower_sign))
             on_lower_side = np.sign(value) == lower_sign
             lower = np.where(on_lower_side, x, lower)
             upper = np.where(on_lower_side, upper, x)

@@ -1,0 +1,194 @@
+"""The ``cable-buoy`` command line: analysis, the paper's figures and bag tools.
+
+Every failure the user can cause (bad arguments, unreadable or invalid
+files, infeasible systems) ends with one line on stderr and exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+from .figures import FIGURES, save_figure, table1_strain
+from .monitor import OPTION_SPECS
+from .params_file import ParamsFileError, load_params_file
+from .physics import (MODELS, AnalysisSettings, InfeasibleSystemError, ParameterError,
+                      analyze, in_plane_eigenvalues, out_of_plane_eigenvalues,
+                      settings_from_mapping, system_from_mapping)
+from .resources import share_path
+
+__all__ = ["main", "CliError"]
+
+
+class CliError(Exception):
+    """A user error: reported as one line, exit code 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        raise CliError(message)
+
+
+MODEL_NAMESPACES = ("cable.", "buoy.", "water.", "modes.", "viv.", "gravity")
+
+
+def load_model(path):
+    """SystemParameters and AnalysisSettings from the node's ROS params file.
+
+    Names in the model's namespaces must be model inputs (a typo such as
+    ``buoy.mas`` is an error); the node's own options (``frame_id``,
+    ``stale_timeout``, ...) are left to the node.
+    """
+    mapping = {name: value for name, value in load_params_file(path).items()
+               if name.startswith(MODEL_NAMESPACES) and name not in OPTION_SPECS}
+    return system_from_mapping(mapping), settings_from_mapping(mapping)
+
+
+def _analyze(args) -> int:
+    system, settings = load_model(args.params)
+    overrides = {}
+    if args.model is not None:
+        overrides["modes.model"] = args.model
+    if args.modes is not None:
+        overrides["modes.count"] = args.modes
+    settings = settings_from_mapping(overrides, settings)
+    if len(args.current) == 1:
+        east, north = args.current[0], 0.0
+    elif len(args.current) == 2:
+        east, north = args.current
+    else:
+        raise CliError("--current takes SPEED or VE VN")
+    result = analyze(system, east, north, settings)
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+    else:
+        _print_table(result)
+    return 0
+
+
+def _print_table(result) -> None:
+    summary = result.to_dict()
+    equilibrium = summary["equilibrium"]
+    east, north, up = equilibrium["buoy_position"]
+    print(f"current            {result.current_east:.4g} E, {result.current_north:.4g} N m/s "
+          f"(speed {result.speed:.4g} m/s)   model {result.settings.model}")
+    print(f"tension buoy       {equilibrium['tension_buoy']:10.2f} N    "
+          f"anchor {equilibrium['tension_anchor']:10.2f} N")
+    print(f"angle buoy         {equilibrium['angle_buoy_deg']:10.3f} deg  "
+          f"anchor {equilibrium['angle_anchor_deg']:10.3f} deg")
+    print(f"buoy position      E {east:.3f}  N {north:.3f}  U {up:.3f} m")
+    print(f"R_w                {equilibrium['weight_ratio']:.4g}   closed form "
+          f"{'valid' if equilibrium['closed_form_valid'] else 'NOT valid'} (angle "
+          f"{100 * equilibrium['closed_form_angle_deviation']:.3g} %, tension "
+          f"{100 * equilibrium['closed_form_tension_deviation']:.3g} %)")
+    nondimensional = summary["nondimensional"]
+    print(f"lambda/pi          {nondimensional['lambda_over_pi']:.4g}   z1 "
+          f"{nondimensional['z1']:.4g}   eps {nondimensional['eps']:.4g}")
+    print(" mode   in-plane [Hz]   out-of-plane [Hz]")
+    for number, (in_plane, out_of_plane) in enumerate(
+            zip(summary["in_plane_hz"], summary["out_of_plane_hz"]), start=1):
+        print(f" {number:4d}   {in_plane:13.5f}   {out_of_plane:17.5f}")
+    print(" vortex shedding:")
+    for item in result.shedding:
+        print(f"  {item.source:5s} {item.direction:10s} f_e {item.excitation_hz:9.4f} Hz  "
+              f"nearest {item.mode_family} mode {item.nearest_mode} at {item.nearest_hz:.4f} Hz"
+              f"  ratio {item.frequency_ratio:.3f}  Vr {item.reduced_velocity:.3g}  "
+              f"{item.classification}"
+              + (f" (modes {item.band_modes[0]}-{item.band_modes[-1]})"
+                 if len(item.band_modes) > 1 else ""))
+
+
+def _number(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if math.isnan(value):
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}")
+    return value
+
+
+def _modes(args) -> int:
+    if args.lambda_over_pi < 0 or math.isinf(args.lambda_over_pi):
+        raise CliError(f"--lambda-over-pi {args.lambda_over_pi:g} must be finite and >= 0")
+    if args.z1 < 0:
+        raise CliError(f"--z1 {args.z1:g} must be >= 0 (inf allowed)")
+    eps = table1_strain() if args.eps is None else args.eps
+    if not (0 < eps < math.inf):
+        raise CliError(f"--eps {eps:g} must be finite and > 0")
+    if not 1 <= args.modes <= 100000:
+        raise CliError(f"--modes {args.modes} must be between 1 and 100000")
+    lambda_squared = (args.lambda_over_pi * math.pi)**2
+    result = {
+        "lambda_over_pi": args.lambda_over_pi, "z1": args.z1, "eps": eps,
+        "in_plane": (in_plane_eigenvalues(lambda_squared, args.z1, eps, count=args.modes)
+                     / math.pi).tolist(),
+        "out_of_plane": (out_of_plane_eigenvalues(args.z1, count=args.modes) / math.pi).tolist(),
+    }
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        print(" n   in-plane eta/pi   out-of-plane eta/pi")
+        for number, (in_plane, out_of_plane) in enumerate(
+                zip(result["in_plane"], result["out_of_plane"]), start=1):
+            print(f"{number:3d}   {in_plane:15.8f}   {out_of_plane:19.8f}")
+    return 0
+
+
+def _sweep(args) -> int:
+    path = save_figure(args.figure, args.out)
+    print(f"wrote Figure {args.figure} to {path}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="cable-buoy", description=__doc__.splitlines()[0])
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    default_params = share_path("config", "table1.yaml")
+    analyze_parser = commands.add_parser(
+        "analyze", help="equilibrium, frequencies and VIV screen for one current")
+    analyze_parser.add_argument("--params", default=default_params,
+                                help=f"ROS params file (default {default_params})")
+    analyze_parser.add_argument("--current", nargs="+", type=_number, default=[1.0],
+                                metavar="V", help="SPEED (towards east) or VE VN [m/s]")
+    analyze_parser.add_argument("--model", choices=MODELS)
+    analyze_parser.add_argument("--modes", type=int, help="number of modes per family")
+    analyze_parser.add_argument("--json", action="store_true")
+    analyze_parser.set_defaults(run=_analyze)
+
+    modes_parser = commands.add_parser(
+        "modes", help="lowest roots eta/pi of eqs (30) and (32) (axes of Figs 4 and 5)")
+    modes_parser.add_argument("--lambda-over-pi", type=_number, required=True)
+    modes_parser.add_argument("--z1", type=_number, required=True, help="z1 >= 0, or inf")
+    modes_parser.add_argument("--eps", type=_number,
+                              help="P^L/EA (default Table 1 at 1 m/s)")
+    modes_parser.add_argument("--modes", type=int, default=10)
+    modes_parser.add_argument("--json", action="store_true")
+    modes_parser.set_defaults(run=_modes)
+
+    sweep_parser = commands.add_parser("sweep", help="reproduce Figure 3, 4, 5 or 9 as a PNG")
+    sweep_parser.add_argument("--figure", choices=sorted(FIGURES), required=True)
+    sweep_parser.add_argument("--out", required=True, help="output PNG path")
+    sweep_parser.set_defaults(run=_sweep)
+
+    return parser
+
+
+def main(argv=None) -> int:
+    """Entry point of the ``cable-buoy`` console script."""
+    try:
+        args = build_parser().parse_args(argv)
+        return args.run(args)
+    except (CliError, ParameterError, InfeasibleSystemError,
+            ParamsFileError, OSError) as error:
+        print(f"cable-buoy: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -5,4 +5,11 @@ Layers: :mod:`cable_buoy_ros.physics` (pure numpy/scipy core), adapters (the
 entry points (console scripts and the ``cable-buoy`` CLI).
 """
 
+import os
+
+# The eigenproblems here are at most a few hundred square: BLAS threads only add jitter
+# (a 5 ms update became 150 ms at p99 on a loaded 2-core computer). Set before numpy loads;
+# an explicit setting in the environment wins.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 __version__ = "0.1.0"

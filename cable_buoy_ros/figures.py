@@ -71,6 +71,11 @@ def figure4(pyplot, mode_count: int = 8):
         roots = in_plane_eigenvalues((lambda_over_pi * math.pi)**2, mass_ratio, strain,
                                      count=mode_count)
         axis.plot(lambda_over_pi, roots / math.pi, "k-", lw=1)
+        if 0.0 < mass_ratio < math.inf:
+            axial = 1.0 / math.sqrt(strain * mass_ratio) / math.pi
+            if axial < mode_count:
+                axis.annotate(r"$\omega_1$", (0.0, axial), xytext=(0.25, axial + 0.15),
+                              fontsize=9, color="0.3")
         axis.set(title=f"({panel}) {_mass_ratio_label(mass_ratio)}", ylim=(0, mode_count),
                  xlim=(0, 10))
         axis.grid(alpha=0.3)
@@ -78,7 +83,9 @@ def figure4(pyplot, mode_count: int = 8):
         axis.set_xlabel(r"$\lambda / \pi$")
     for axis in axes[:, 0]:
         axis.set_ylabel(r"$\omega / \omega_s$")
-    figure.suptitle(rf"Figure 4: in-plane natural frequencies, $\varepsilon$ = {strain:.3g}")
+    figure.suptitle(rf"Figure 4: in-plane natural frequencies, $\varepsilon$ = {strain:.3g}"
+                    "\n" r"($\omega_1$: the buoy's axial resonance $\sqrt{EA/(L M')}$, "
+                    r"at $\eta/\pi = 1/(\pi\sqrt{\varepsilon z_1})$ for $\lambda = 0$)")
     return figure
 
 

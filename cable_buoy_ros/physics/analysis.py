@@ -167,9 +167,9 @@ def analyze(system: SystemParameters, current_east: float, current_north: float 
     limit_eta = required_frequency(system, equilibrium, settings) / modal.frequency_scale
     if settings.model == "taut":
         count = max(settings.mode_count, int(limit_eta / math.pi) + 3)
-        in_plane = in_plane_eigenvalues(modal.lambda_squared, modal.mass_ratio, modal.strain,
-                                        count=count)
         out_of_plane = out_of_plane_eigenvalues(modal.mass_ratio, count=count)
+        in_plane = in_plane_eigenvalues(modal.lambda_squared, modal.mass_ratio, modal.strain,
+                                        count=count, out_of_plane=out_of_plane)
     else:
         # Lower tension along the cable packs more modes below the limit than at the buoy.
         packing = math.sqrt(equilibrium.tension_at_buoy / equilibrium.tension_at_anchor)
@@ -209,9 +209,9 @@ def sweep_currents(system: SystemParameters, speeds, mode_count: int = 10) -> Sw
     speeds = np.asarray(speeds, dtype=float)
     equilibrium = solve_equilibrium(system, speeds)
     modal = modal_parameters(system, equilibrium)
-    in_plane = in_plane_eigenvalues(modal.lambda_squared, modal.mass_ratio, modal.strain,
-                                    count=mode_count)
     out_of_plane = out_of_plane_eigenvalues(modal.mass_ratio, count=mode_count)
+    in_plane = in_plane_eigenvalues(modal.lambda_squared, modal.mass_ratio, modal.strain,
+                                    count=mode_count, out_of_plane=out_of_plane)
     scale = np.asarray(modal.frequency_scale)[..., None]
     return Sweep(speeds, equilibrium, compare_closed_form(system, equilibrium), modal,
                  in_plane * scale, out_of_plane * scale)

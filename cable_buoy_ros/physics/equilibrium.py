@@ -32,8 +32,9 @@ __all__ = [
 MAX_CURRENT_SPEED = 10.0
 """Largest current speed accepted [m/s]; faster is a sensor fault, not an ocean."""
 
-DEFAULT_STEPS = 48
-"""RK4 steps from buoy to anchor; the tests show 1e-9 relative error against LSODA/DOP853."""
+DEFAULT_STEPS = 32
+"""RK4 steps from buoy to anchor: relative error below 1e-6 against DOP853 at rtol 1e-13
+for Table 1 up to 6 m/s (1e-8 at 1 m/s), far inside the uncertainty of any drag coefficient."""
 
 
 @dataclass(frozen=True)
@@ -252,6 +253,15 @@ def closed_form_equilibrium(system: SystemParameters, speed, arc_length=None) ->
     speed_array = _check_speed(speed)
     if arc_length is None:
         arc_length = np.linspace(0.0, system.cable.length, DEFAULT_STEPS + 1)
+    tension, angle, drag_per_length, buoy_drag = _closed_form_profiles(system, speed_array,
+                                                                       arc_length)
+    if speed_array.ndim == 0:
+        drag_per_length, buoy_drag = float(drag_per_length), float(buoy_drag)
+    return _with_shape(system, speed, arc_length, tension, angle, drag_per_length, buoy_drag)
+
+
+def _closed_form_profiles(system, speed_array, arc_length):
+    """Tension and angle of eqs (17)-(20) on ``arc_length``, with the cable and buoy drag."""
     length = system.cable.length
     weight = system.cable_wet_weight_per_length
     net_buoyancy = system.net_buoyancy
@@ -270,9 +280,7 @@ def closed_form_equilibrium(system: SystemParameters, speed, arc_length=None) ->
     tension = np.sqrt((net_buoyancy - weight * span)**2 + buoy_force**2
                       + weight * drag / 6.0 * tension_term)                       # eq (20)
     angle = np.arctan2(vertical_force, horizontal_force)
-    if speed_array.ndim == 0:
-        drag_per_length, buoy_drag = float(drag_per_length), float(buoy_drag)
-    return _with_shape(system, speed, arc_length, tension, angle, drag_per_length, buoy_drag)
+    return tension, angle, drag_per_length, buoy_drag
 
 
 def compare_closed_form(system: SystemParameters, equilibrium: Equilibrium,
@@ -284,10 +292,11 @@ def compare_closed_form(system: SystemParameters, equilibrium: Equilibrium,
     form is ``valid`` when R_w > 2 (eq 21) and both deviations are within
     the tolerances (the paper's 2 % and 0.4 % by default).
     """
-    closed = closed_form_equilibrium(system, equilibrium.speed, equilibrium.arc_length)
-    angle_deviation = np.max(np.abs(closed.angle - equilibrium.angle) / np.abs(equilibrium.angle),
+    tension, angle, _, _ = _closed_form_profiles(system, np.asarray(equilibrium.speed, float),
+                                                 equilibrium.arc_length)
+    angle_deviation = np.max(np.abs(angle - equilibrium.angle) / np.abs(equilibrium.angle),
                              axis=-1)
-    tension_deviation = np.max(np.abs(closed.tension - equilibrium.tension) / equilibrium.tension,
+    tension_deviation = np.max(np.abs(tension - equilibrium.tension) / equilibrium.tension,
                                axis=-1)
     weight_ratio = system.weight_ratio
     valid = (weight_ratio > 2.0) & (angle_deviation <= angle_tolerance) \

@@ -190,7 +190,8 @@ def out_of_plane_eigenvalues(mass_ratio, count=None, eta_max=None):
     return roots
 
 
-def in_plane_eigenvalues(lambda_squared, mass_ratio, strain, count=None, eta_max=None):
+def in_plane_eigenvalues(lambda_squared, mass_ratio, strain, count=None, eta_max=None,
+                         out_of_plane=None):
     """Lowest roots eta_n of the in-plane characteristic equation (30).
 
     Each root is found in its own interlacing bracket between consecutive
@@ -207,6 +208,9 @@ def in_plane_eigenvalues(lambda_squared, mass_ratio, strain, count=None, eta_max
         Number of roots; the result has shape ``broadcast shape + (count,)``.
     eta_max : float, optional
         Instead of ``count``: all roots ``<= eta_max`` (scalar inputs only).
+    out_of_plane : ndarray, optional
+        The lowest ``count`` out-of-plane roots for this ``mass_ratio``, when
+        the caller has them already (they are the brackets).
     """
     lambda_squared, mass_ratio, strain = np.broadcast_arrays(
         np.asarray(lambda_squared, float), np.asarray(mass_ratio, float),
@@ -215,7 +219,8 @@ def in_plane_eigenvalues(lambda_squared, mass_ratio, strain, count=None, eta_max
     if np.all(np.isinf(mass_ratio)):
         roots = _fixed_fixed_in_plane(lambda_squared, number)
     else:
-        brackets = out_of_plane_eigenvalues(mass_ratio, count=number)
+        brackets = out_of_plane_eigenvalues(mass_ratio, count=number) \
+            if out_of_plane is None else out_of_plane[..., :number]
         lower = np.concatenate([np.zeros(brackets.shape[:-1] + (1,)), brackets[..., :-1]], -1)
         index = np.arange(1, number + 1)
         sign = np.where(index % 2 == 1, 1.0, -1.0)   # sign of D_3 inside the bracket

@@ -1,0 +1,100 @@
+"""The cable-buoy command line, run as a process: outputs, exit codes, one-line errors."""
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from cable_buoy_ros.physics import SystemParameters
+
+CLI = [sys.executable, "-m", "cable_buoy_ros.cli"]
+
+
+def run(*args, check=True):
+    result = subprocess.run(CLI + [str(a) for a in args], capture_output=True, text=True,
+                            timeout=120)
+    if check:
+        assert result.returncode == 0, result.stderr
+    return result
+
+
+def assert_one_line_error(result, *words):
+    assert result.returncode == 2
+    assert "Traceback" not in result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    for word in words:
+        assert word in lines[0]
+
+
+def test_analyze_json_matches_hand_calculation_at_the_buoy():
+    out = json.loads(run("analyze", "--current", "1.0", "--json", "--modes", "4").stdout)
+    system = SystemParameters()
+    drag = 0.5 * 1025 * 0.4 * math.pi * 0.3**2          # buoy drag at 1 m/s
+    net = system.net_buoyancy
+    equilibrium = out["equilibrium"]
+    assert equilibrium["tension_buoy"] == pytest.approx(math.hypot(net, drag), rel=1e-12)
+    assert equilibrium["angle_buoy_deg"] == pytest.approx(math.degrees(math.atan2(net, drag)))
+    assert equilibrium["tension_anchor"] < equilibrium["tension_buoy"]
+    assert len(out["in_plane_hz"]) == len(out["out_of_plane_hz"]) == 4
+    assert np.all(np.diff(out["in_plane_hz"]) > 0)
+    assert out["nondimensional"]["z1"] == pytest.approx(system.mass_ratio)
+    assert {item["source"] for item in out["viv"]} == {"cable", "buoy"}
+    assert equilibrium["closed_form_valid"] is True
+
+
+def test_current_vector_sets_the_plane():
+    out = json.loads(run("analyze", "--current", "0.3", "-0.4", "--json").stdout)
+    east, north, up = out["equilibrium"]["buoy_position"]
+    assert east / north == pytest.approx(0.3 / -0.4)
+    assert up > 39.0
+
+
+def test_human_table_and_variable_tension_model():
+    text = run("analyze", "--model", "variable_tension", "--modes", "3").stdout
+    assert "model variable_tension" in text and "tension buoy" in text
+
+
+def test_modes_limits_of_the_paper():
+    free = json.loads(run("modes", "--lambda-over-pi", "3", "--z1", "0", "--modes", "5",
+                          "--json").stdout)
+    assert free["in_plane"] == pytest.approx([0.5, 1.5, 2.5, 3.5, 4.5], abs=1e-12)   # eq (34)
+    assert free["out_of_plane"] == pytest.approx([0.5, 1.5, 2.5, 3.5, 4.5], abs=1e-12)
+    fixed = json.loads(run("modes", "--lambda-over-pi", "6", "--z1", "inf", "--modes", "6",
+                           "--json").stdout)
+    roots = np.array(fixed["in_plane"]) * math.pi
+    symmetric = roots[np.abs(np.sin(roots / 2)) > 1e-6]
+    lam2 = (6 * math.pi)**2                      # eq (35): eta - eta^3/lambda^2 = 2 tan(eta/2)
+    assert symmetric - symmetric**3 / lam2 == pytest.approx(2 * np.tan(symmetric / 2), abs=1e-8)
+    assert fixed["out_of_plane"] == pytest.approx([1, 2, 3, 4, 5, 6])
+
+
+@pytest.mark.parametrize("figure", ["3", "4", "5", "9"])
+def test_sweep_writes_each_figure(tmp_path, figure):
+    path = tmp_path / f"figure{figure}.png"
+    run("sweep", "--figure", figure, "--out", path)
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and path.stat().st_size > 20000
+    assert [p.name for p in tmp_path.iterdir()] == [path.name]
+
+
+def test_errors_are_one_line_exit_2(tmp_path):
+    assert_one_line_error(run("analyze", "--current", "11", check=False), "out of range")
+    assert_one_line_error(run("analyze", "--current", "1", "2", "3", check=False), "--current")
+    assert_one_line_error(run("analyze", "--current", "nan", check=False), "not a number")
+    assert_one_line_error(run("analyze", "--params", tmp_path / "missing.yaml", check=False),
+                          "not found")
+    assert_one_line_error(run("modes", "--lambda-over-pi", "-1", "--z1", "1", check=False),
+                          "--lambda-over-pi")
+    assert_one_line_error(run("frobnicate", check=False), "invalid choice")
+    typo = tmp_path / "typo.yaml"
+    typo.write_text("mooring_monitor:\n  ros__parameters:\n    buoy:\n      mas: 80.0\n")
+    assert_one_line_error(run("analyze", "--params", typo, check=False), "buoy.mas")
+    heavy = tmp_path / "heavy.yaml"
+    heavy.write_text("/**:\n  ros__parameters:\n    buoy.mass: 500.0\n")
+    assert_one_line_error(run("analyze", "--params", heavy, check=False), "cannot stay taut")
+    missing_dir = tmp_path / "no" / "such" / "dir" / "f.png"
+    assert_one_line_error(run("sweep", "--figure", "5", "--out", missing_dir, check=False))
+    assert not (tmp_path / "no").exists()

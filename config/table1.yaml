@@ -27,7 +27,7 @@ mooring_monitor:
     gravity: 9.81                     # m/s^2
     modes:
       count: 6                        # lowest frequencies published per family
-      model: "taut"                   # "taut" or "variable_tension"
+      model: "variable_tension"       # P(S), K(S) of the equilibrium; "taut" = the paper's model
     viv:
       strouhal_cable: 0.2
       strouhal_buoy: 0.2

@@ -137,9 +137,9 @@ PARAMETER_SPECS: dict[str, ParameterSpec] = {
         ParameterSpec("modes.count", 6, "1",
                       "Number of lowest in-plane and out-of-plane frequencies published",
                       1, 1000, kind="int"),
-        ParameterSpec("modes.model", "taut", "",
-                      "Frequency model: 'taut' (paper, P and K at buoy values) or "
-                      "'variable_tension' (P(S), K(S) of the numerical equilibrium)",
+        ParameterSpec("modes.model", "variable_tension", "",
+                      "Frequency model: 'variable_tension' (P(S), K(S) of the numerical "
+                      "equilibrium) or 'taut' (the paper's: P and K at their buoy values)",
                       kind="choice", choices=MODELS),
         ParameterSpec("viv.strouhal_cable", 0.2, "1", "Strouhal number of the cable",
                       0.0, 1.0, exclusive_minimum=True),

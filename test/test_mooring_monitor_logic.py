@@ -1,0 +1,455 @@
+"""Unit tests of cable_buoy_ros.monitor (pure logic, no ROS) and cable_buoy_ros.messages.
+
+Expected numbers come from the physics core, called here with the same
+inputs, or from the documented rules (deadband, hysteresis, staleness).
+"""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from cable_buoy_ros import messages, physics
+from cable_buoy_ros.monitor import (
+    DEFAULT_VIV_CLEAR_AFTER,
+    DEFAULT_VIV_MARGIN,
+    MAX_CURRENT_SPEED,
+    Level,
+    Monitor,
+    VivHysteresis,
+)
+from cable_buoy_ros.physics import AnalysisSettings, SystemParameters, analyze
+
+S = 1_000_000_000
+
+
+def _volume_for_weight_ratio(ratio: float, system: SystemParameters | None = None) -> float:
+    """Buoy volume giving R_w = ratio (eq 21 solved for V_B)."""
+    s = system or SystemParameters()
+    cable_weight = s.cable_wet_weight_per_length * s.cable.length
+    return (ratio * cable_weight + s.buoy.mass * s.gravity) / (s.water_density * s.gravity)
+
+
+# ---------------------------------------------------------------- currents
+def test_max_speed_is_the_physics_limit():
+    assert MAX_CURRENT_SPEED == physics.MAX_CURRENT_SPEED
+
+
+def test_analysis_equals_physics_for_the_same_input():
+    monitor = Monitor()
+    update = monitor.update_current(0.3, -0.4, 5 * S)
+    expected = analyze(SystemParameters(), 0.3, -0.4, AnalysisSettings())
+    assert update.ok and update.stamp_ns == 5 * S
+    np.testing.assert_array_equal(update.analysis.in_plane_hz, expected.in_plane_hz)
+    np.testing.assert_array_equal(update.analysis.out_of_plane_hz, expected.out_of_plane_hz)
+    assert monitor.analysis is update.analysis
+
+
+@pytest.mark.parametrize("east, north, reason", [
+    (math.nan, 0.0, "not finite"),
+    (0.0, math.inf, "not finite"),
+    (-math.inf, 0.0, "not finite"),
+    (8.0, 8.0, "exceeds 10 m/s"),          # 11.3 m/s
+    (10.0001, 0.0, "exceeds 10 m/s"),
+])
+def test_invalid_current_is_rejected_and_keeps_the_last_good_state(east, north, reason):
+    monitor = Monitor()
+    good = monitor.update_current(0.5, 0.0, 1 * S)
+    update = monitor.update_current(east, north, 2 * S)
+    assert update.outcome == "rejected" and reason in update.error
+    assert monitor.analysis is good.analysis
+    assert monitor.current == (0.5, 0.0)
+    status = monitor.status(2 * S)
+    assert status.level == Level.ERROR and reason in status.message
+    # the next valid current clears the error
+    assert monitor.update_current(0.6, 0.0, 3 * S).ok
+    assert monitor.status(3 * S).level < Level.ERROR
+
+
+def test_speed_exactly_at_the_limit_is_accepted():
+    monitor = Monitor()
+    update = monitor.update_current(6.0, 8.0, 1 * S)  # |v| = 10 m/s
+    assert update.outcome != "rejected"
+
+
+def test_deadband_is_measured_from_the_last_analysed_current():
+    monitor = Monitor(options={"current.deadband": 0.01})
+    assert monitor.update_current(0.5, 0.0, 1 * S).ok
+    assert monitor.update_current(0.506, 0.0, 2 * S) is None          # 0.006 <= 0.01
+    assert monitor.update_current(0.5, 0.008, 3 * S) is None          # 0.008 <= 0.01
+    # drift: 0.512 is 0.006 from the last received but 0.012 from the last analysed
+    update = monitor.update_current(0.512, 0.0, 4 * S)
+    assert update is not None and update.ok and update.current == (0.512, 0.0)
+    assert monitor.counts["deadband_skipped"] == 2
+    assert monitor.analysis_stamp_ns == 4 * S
+
+
+def test_deadband_skip_refreshes_staleness_but_not_outputs():
+    monitor = Monitor(options={"current.deadband": 0.01, "stale_timeout": 1.0})
+    monitor.update_current(0.5, 0.0, 1 * S)
+    assert monitor.update_current(0.5, 0.0, 2 * S, received_ns=2 * S) is None
+    assert monitor.status(int(2.9 * S)).level != Level.STALE   # 0.9 s after the skipped one
+    assert monitor.status(int(3.1 * S)).level == Level.STALE
+    assert monitor.analysis_stamp_ns == 1 * S
+
+
+def test_zero_deadband_reanalyses_any_change_but_not_a_repeat():
+    monitor = Monitor(options={"current.deadband": 0.0})
+    monitor.update_current(0.5, 0.0, 1 * S)
+    assert monitor.update_current(0.5, 0.0, 2 * S) is None
+    assert monitor.update_current(0.5 + 1e-9, 0.0, 3 * S).ok
+
+
+# -------------------------------------------------------------- parameters
+@pytest.mark.parametrize("mapping, reason", [
+    ({"buoy.mass": 60.0, "cable.length": -1.0}, "cable.length"),
+    ({"buoy.mass": 60.0, "cable.lenght": 40.0}, "unknown"),
+    ({"buoy.mass": "heavy"}, "must be a number"),
+    ({"buoy.mass": True}, "must be a number"),
+    ({"buoy.mass": math.nan}, "not finite"),
+    ({"modes.count": 2.5}, "integer"),
+    ({"modes.model": "exact"}, "modes.model"),
+    ({1: 2.0}, "not a string"),
+])
+def test_parameter_update_is_rejected_whole(mapping, reason):
+    monitor = Monitor()
+    good = monitor.update_current(0.5, 0.0, 1 * S)
+    before = monitor.parameter_mapping()
+    result = monitor.update_parameters(mapping)
+    assert not result.accepted and reason in result.error and result.update is None
+    assert monitor.parameter_mapping() == before          # buoy.mass not applied either
+    assert monitor.analysis is good.analysis
+    status = monitor.status(1 * S)
+    assert status.level == Level.ERROR and "buoy_parameters rejected" in status.message
+
+
+def test_statically_infeasible_update_is_rejected():
+    monitor = Monitor()
+    volume = _volume_for_weight_ratio(0.9)
+    assert SystemParameters(buoy=physics.BuoyParameters(volume=volume)).weight_ratio == \
+        pytest.approx(0.9)
+    result = monitor.update_parameters({"buoy.volume": volume})
+    assert not result.accepted and "R_w" in result.error
+    assert monitor.system == SystemParameters()
+
+
+def test_accepted_update_reanalyses_with_the_new_parameters_and_reports_changes():
+    monitor = Monitor()
+    monitor.update_current(0.4, 0.3, 7 * S)
+    result = monitor.update_parameters({"buoy.mass": 60, "cable.length": 42, "modes.count": 4,
+                                        "gravity": 9.81})   # ints for floats; gravity unchanged
+    assert result.accepted
+    assert result.changed == {"buoy.mass": 60.0, "cable.length": 42.0, "modes.count": 4}
+    assert isinstance(monitor.system.buoy.mass, float)
+    system = physics.system_from_mapping({"buoy.mass": 60.0, "cable.length": 42.0})
+    settings = physics.settings_from_mapping({"modes.count": 4})
+    expected = analyze(system, 0.4, 0.3, settings)
+    assert result.update.ok and result.update.cause == "parameters"
+    assert result.update.stamp_ns == 7 * S       # the stamp of the current analysed
+    np.testing.assert_array_equal(result.update.analysis.in_plane_hz, expected.in_plane_hz)
+    assert len(result.update.analysis.in_plane_hz) == 4
+    # an update that changes nothing does not re-analyse
+    again = monitor.update_parameters({"buoy.mass": 60.0})
+    assert again.accepted and again.changed == {} and again.update is None
+
+
+def test_parse_failure_is_recorded_until_the_next_accepted_update():
+    monitor = Monitor()
+    monitor.update_current(0.5, 0.0, 1 * S)
+    monitor.reject_parameters("malformed YAML: x")
+    assert monitor.status(1 * S).level == Level.ERROR
+    assert monitor.update_parameters({"buoy.mass": 50.0}).accepted
+    assert monitor.status(1 * S).level != Level.ERROR
+
+
+def test_current_dependent_infeasibility_keeps_the_last_good_analysis():
+    # a weak buoy (R_w = 1.3): a strong current lays the cable on the seabed
+    volume = _volume_for_weight_ratio(1.3)
+    system = physics.system_from_mapping({"buoy.volume": volume})
+    speeds = np.arange(0.05, 10.0, 0.05)
+    infeasible = None
+    for speed in speeds:
+        try:
+            analyze(system, float(speed), 0.0, AnalysisSettings())
+        except physics.InfeasibleSystemError:
+            infeasible = float(speed)
+            break
+    assert infeasible is not None, "physics: R_w = 1.3 should be infeasible in some current"
+    monitor = Monitor({"buoy.volume": volume})
+    good = monitor.update_current(0.05, 0.0, 1 * S)
+    assert good.ok
+    bad = monitor.update_current(infeasible, 0.0, 2 * S)
+    assert bad.outcome == "infeasible" and "seabed" in bad.error
+    assert monitor.analysis is good.analysis and monitor.current == (infeasible, 0.0)
+    status = monitor.status(2 * S)
+    assert status.level == Level.ERROR and "infeasible" in status.message
+    # a bigger buoy makes the same current feasible: the parameter update re-analyses it
+    result = monitor.update_parameters({"buoy.volume": _volume_for_weight_ratio(5.0)})
+    assert result.accepted and result.update.ok
+    assert monitor.status(2 * S).level < Level.ERROR
+
+
+def test_options_are_validated():
+    monitor = Monitor()
+    with pytest.raises(physics.ParameterError):
+        monitor.configure({"stale_timeout": 0.0})
+    with pytest.raises(physics.ParameterError):
+        monitor.configure({"current.deadband": -0.1})
+    with pytest.raises(physics.ParameterError):
+        monitor.configure({"viv.warn_multi_mode": 1})
+    with pytest.raises(physics.ParameterError):
+        monitor.configure({"deadband": 0.1})
+    assert monitor.configure({"stale_timeout": 2, "current.deadband": 0.005}) == \
+        {"stale_timeout": 2.0}
+
+
+def test_invalid_initial_configuration_raises():
+    with pytest.raises(physics.ParameterError):
+        Monitor({"cable.length": 0.0})
+    with pytest.raises(physics.InfeasibleSystemError):
+        Monitor({"buoy.volume": _volume_for_weight_ratio(0.5)})
+
+
+# ---------------------------------------------------------------- staleness
+def test_staleness_uses_reception_time():
+    monitor = Monitor(options={"stale_timeout": 2.0})
+    status = monitor.status(0)
+    assert status.level == Level.STALE and "no current received yet" in status.message
+    monitor.update_current(0.2, 0.0, stamp_ns=100 * S, received_ns=10 * S)
+    assert monitor.status(11 * S).level != Level.STALE
+    assert monitor.status(12 * S).level != Level.STALE       # exactly the timeout: not yet
+    status = monitor.status(int(12.5 * S))
+    assert status.level == Level.STALE and "no current for 2.5 s" in status.message
+
+
+def test_levels_merge_like_diagnostic_updater():
+    monitor = Monitor(options={"stale_timeout": 1.0})
+    monitor.update_current(0.5, 0.0, 1 * S)
+    monitor.update_current(math.nan, 0.0, 2 * S)
+    status = monitor.status(5 * S)
+    # STALE (3) outranks ERROR (2); both reasons are in the message, most severe first
+    assert status.level == Level.STALE
+    assert status.message.index("no current for") < status.message.index("current rejected")
+    assert monitor.status(1 * S).message.startswith("current rejected")
+
+
+def test_status_values_are_ordered_and_complete():
+    monitor = Monitor()
+    update = monitor.update_current(0.5, 0.5, 3 * S)
+    status = monitor.status(3 * S)
+    keys = [k for k, _ in status.values]
+    assert keys == [k for k, _ in monitor.status(4 * S).values]   # same order every time
+    assert len(keys) == len(set(keys))
+    a = update.analysis
+    assert status.value("in-plane [Hz]") == ", ".join(f"{v:.6g}" for v in a.in_plane_hz)
+    assert float(status.value("tension at buoy [N]")) == \
+        pytest.approx(float(a.equilibrium.tension_at_buoy), rel=1e-5)
+    assert status.value("current stamp [s]") == "3.000000000"
+
+
+# ---------------------------------------------------------------- hysteresis
+def _shed(classification="clear", excitation=1.0, nearest=None, source="buoy",
+          direction="cross_flow"):
+    nearest = excitation if nearest is None else nearest
+    return SimpleNamespace(source=source, direction=direction, classification=classification,
+                           excitation_hz=excitation, nearest_hz=nearest,
+                           frequency_ratio=excitation / nearest, mode_family="out_of_plane",
+                           nearest_mode=1, shedding_hz=excitation)
+
+
+BAND = 0.2
+
+
+def _in_band(fraction):
+    """A 'clear' assessment whose nearest mode is ``fraction`` * band * f_e away."""
+    return _shed("clear", 1.0, 1.0 + fraction * BAND)
+
+
+def test_viv_raises_at_once_and_clears_after_n_quiet_analyses():
+    viv = VivHysteresis(margin=0.25, clear_after=3)
+    assert viv.step([_shed("clear", 1.0, 2.0)], BAND).active is False
+    step = viv.step([_shed("lock_in", 1.0, 1.05)], BAND)
+    assert step.active and step.event == "raised"
+    quiet = [_shed("clear", 1.0, 2.0)]
+    assert viv.step(quiet, BAND).active and viv.quiet_count == 1
+    assert viv.step(quiet, BAND).active and viv.quiet_count == 2
+    step = viv.step(quiet, BAND)
+    assert not step.active and step.event == "cleared"
+
+
+def test_viv_holds_inside_the_widened_band_only():
+    margin = 0.25
+    viv = VivHysteresis(margin=margin, clear_after=2)
+    viv.step([_shed("lock_in", 1.0, 1.0)], BAND)
+    # 1.2 x band away: outside the lock-in band, inside band * (1 + margin): holds
+    for _ in range(10):
+        step = viv.step([_in_band(1.2)], BAND)
+        assert step.active and step.quiet_count == 0 and step.triggers
+    # 1.3 x band away: outside the widened band: counts as quiet
+    assert viv.step([_in_band(1.3)], BAND).quiet_count == 1
+    assert not viv.step([_in_band(1.3)], BAND).active
+
+
+def test_viv_hold_is_keyed_on_the_source_that_raised():
+    viv = VivHysteresis(margin=0.25, clear_after=1)
+    viv.step([_shed("lock_in", source="buoy")], BAND)
+    # the cable near its band does not hold a warning the buoy raised
+    step = viv.step([_shed("clear", 1.0, 1.0 + 1.2 * BAND, source="cable")], BAND)
+    assert not step.active and step.event == "cleared"
+
+
+def test_noisy_current_does_not_flicker():
+    """A ratio dithering across the band edge flips the raw classification but not the warning."""
+    rng = np.random.default_rng(3)
+    viv = VivHysteresis(margin=DEFAULT_VIV_MARGIN, clear_after=DEFAULT_VIV_CLEAR_AFTER)
+    raw_flips, warn_flips, last_raw, last_warn = 0, 0, None, None
+    for _ in range(500):
+        fraction = 1.0 + rng.normal(0.0, 0.08)   # distance to the mode: band edge +- noise
+        raw = "lock_in" if fraction <= 1.0 else "clear"
+        active = viv.step([_shed(raw, 1.0, 1.0 + fraction * BAND)], BAND).active
+        raw_flips += last_raw is not None and raw != last_raw
+        warn_flips += last_warn is not None and active != last_warn
+        last_raw, last_warn = raw, active
+    assert raw_flips > 100          # the classification flickers...
+    assert warn_flips <= 1          # ...the warning is raised once and then does not
+    assert last_warn
+
+
+def test_multi_mode_raises_only_when_enabled():
+    assert not VivHysteresis().step([_shed("multi_mode")], BAND).active
+    assert VivHysteresis().step([_shed("multi_mode")], BAND, warn_multi_mode=True).active
+
+
+def test_viv_hysteresis_constructor_checks():
+    with pytest.raises(ValueError):
+        VivHysteresis(margin=-0.1)
+    with pytest.raises(ValueError):
+        VivHysteresis(clear_after=0)
+
+
+def _buoy_assessment(analysis, direction="cross_flow"):
+    return next(a for a in analysis.shedding if a.source == "buoy" and a.direction == direction)
+
+
+def test_viv_warning_with_physics():
+    """Buoy shedding meeting a mode raises WARN; quiet currents clear it after N analyses."""
+    system, settings = SystemParameters(), AnalysisSettings()
+    speeds = np.round(np.arange(0.05, 3.0, 0.01), 4)
+    analyses = {float(v): analyze(system, float(v), 0.0, settings) for v in speeds}
+    lock = next(v for v, a in analyses.items() if any(
+        x.source == "buoy" and x.classification == "lock_in" for x in a.shedding)
+        and not any(x.classification == "lock_in" and x.source == "cable" for x in a.shedding))
+    wide = settings.band * (1.0 + DEFAULT_VIV_MARGIN)
+    raised_keys = {(x.source, x.direction) for x in analyses[lock].shedding
+                   if x.classification == "lock_in"}
+
+    def quiet(a):
+        return not any(x.classification == "lock_in" for x in a.shedding) and not any(
+            (x.source, x.direction) in raised_keys
+            and abs(x.nearest_hz - x.excitation_hz) <= wide * x.excitation_hz
+            for x in a.shedding)
+
+    quiet_speeds = [v for v, a in analyses.items() if quiet(a)]
+    assert len(quiet_speeds) >= DEFAULT_VIV_CLEAR_AFTER
+    monitor = Monitor()
+    stamp = 1
+    update = monitor.update_current(quiet_speeds[0], 0.0, stamp * S)
+    assert not update.viv.active and monitor.status(stamp * S).level == Level.OK
+    stamp += 1
+    update = monitor.update_current(lock, 0.0, stamp * S)
+    assert update.viv.event == "raised"
+    status = monitor.status(stamp * S)
+    assert status.level == Level.WARN and "buoy" in status.message and "lock_in" in status.message
+    for i, speed in enumerate(quiet_speeds[1:DEFAULT_VIV_CLEAR_AFTER + 1], start=1):
+        stamp += 1
+        update = monitor.update_current(speed, 0.0, stamp * S)
+        expected_active = i < DEFAULT_VIV_CLEAR_AFTER
+        assert update.viv.active is expected_active, (i, speed)
+        assert (monitor.status(stamp * S).level == Level.WARN) is expected_active
+
+
+# ---------------------------------------------------------------- messages
+@pytest.mark.parametrize("text, reason", [
+    ("cable.length: [1, 2]", "not a scalar"),
+    ("cable: {length: 40}", "not a scalar"),
+    ("buoy.mass: ~", "not a scalar"),
+    ("- 1\n- 2", "must be a mapping"),
+    ("", "empty"),
+    ("{}", "empty"),
+    ("buoy.mass: [1", "malformed YAML"),
+    ("a: 1\na: *x", "malformed YAML"),
+    ("1: 2.0", "not a string"),
+    ("x: " + "9" * messages.MAX_YAML_BYTES, "exceeds the limit"),
+    ("!!python/object:os.system {}", "malformed YAML"),
+])
+def test_parameters_yaml_is_checked(text, reason):
+    with pytest.raises(messages.MessageError, match=reason):
+        messages.parameters_from_yaml(text)
+
+
+def test_parameters_yaml_reads_floats_like_rcl():
+    mapping = messages.parameters_from_yaml(
+        "cable.axial_stiffness: 3.1e6\nbuoy.mass: 60\nbuoy.volume: .nan\nmodes.model: taut")
+    assert mapping["cable.axial_stiffness"] == 3.1e6
+    assert mapping["buoy.mass"] == 60 and isinstance(mapping["buoy.mass"], int)
+    assert math.isnan(mapping["buoy.volume"])
+    assert mapping["modes.model"] == "taut"
+
+
+def test_equilibrium_layout_and_values():
+    analysis = analyze(SystemParameters(), 0.6, 0.8, AnalysisSettings())
+    msg = messages.equilibrium_message(analysis, 12 * S + 5)
+    assert msg.layout.dim[0].label == ",".join(messages.EQUILIBRIUM_FIELDS)
+    assert msg.layout.dim[0].size == msg.layout.dim[0].stride == len(msg.data) == \
+        len(messages.EQUILIBRIUM_FIELDS)
+    values = messages.equilibrium_from_message(msg)
+    eq = analysis.equilibrium
+    assert (values["stamp_sec"], values["stamp_nanosec"]) == (12.0, 5.0)
+    assert messages.equilibrium_stamp_ns(values) == 12 * S + 5
+    assert values["speed"] == pytest.approx(1.0)
+    assert values["heading"] == pytest.approx(math.atan2(0.8, 0.6))
+    assert values["tension_buoy"] == float(eq.tension_at_buoy)
+    assert values["tension_anchor"] == float(eq.tension_at_anchor)
+    np.testing.assert_array_equal([values["buoy_east"], values["buoy_north"], values["buoy_up"]],
+                                  analysis.buoy_position_enu)
+    np.testing.assert_array_equal(
+        [values["anchor_load_east"], values["anchor_load_north"], values["anchor_load_up"]],
+        analysis.anchor_load_enu)
+    assert values["closed_form_valid"] in (0.0, 1.0)
+    # physics sanity: the buoy is displaced downstream, along the current
+    assert math.atan2(values["buoy_north"], values["buoy_east"]) == \
+        pytest.approx(values["heading"])
+
+
+def test_tangent_quaternion_rotates_x_onto_the_direction():
+    for direction in ([1, 0, 0], [0, 1, 0], [0.3, -0.4, 0.866], [-1, -1, -1], [0, 0, 1]):
+        q = messages.tangent_quaternion(direction)
+        w, x, y, z = q.w, q.x, q.y, q.z
+        rotated_x = np.array([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)])
+        unit = np.asarray(direction, float) / np.linalg.norm(direction)
+        np.testing.assert_allclose(rotated_x, unit, atol=1e-12)
+        assert w * w + x * x + y * y + z * z == pytest.approx(1.0)
+
+
+def test_path_and_markers_follow_the_shape():
+    analysis = analyze(SystemParameters(), 0.0, -1.0, AnalysisSettings())
+    path = messages.path_message(analysis, "anchor", 3 * S)
+    shape = analysis.shape_enu
+    assert path.header.frame_id == "anchor" and path.header.stamp.sec == 3
+    assert len(path.poses) == len(shape)
+    np.testing.assert_array_equal(
+        [[p.pose.position.x, p.pose.position.y, p.pose.position.z] for p in path.poses], shape)
+    markers = messages.marker_array(analysis, "anchor", 3 * S, buoy_diameter=0.6).markers
+    cable = next(m for m in markers if m.ns == "cable")
+    buoy = next(m for m in markers if m.ns == "buoy")
+    assert cable.type == cable.LINE_STRIP and buoy.type == buoy.SPHERE
+    tension = np.asarray(analysis.equilibrium.tension)
+    reds = np.array([c.r for c in cable.colors])
+    assert int(np.argmax(reds)) == int(np.argmax(tension))   # reddest = highest tension
+    assert int(np.argmin(reds)) == int(np.argmin(tension))
+    assert buoy.scale.x == 0.6
+    np.testing.assert_array_equal([buoy.pose.position.x, buoy.pose.position.y,
+                                   buoy.pose.position.z], analysis.buoy_position_enu)

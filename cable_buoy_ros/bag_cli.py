@@ -1,0 +1,170 @@
+"""Bag subcommands of ``cable-buoy``: make-sample-bag, replay, plot, demo.
+
+``cli.py`` calls :func:`register` with its subparsers action.  Each command's
+``run(args)`` returns the exit status: 0 on success, 2 after printing one line
+``cable-buoy <command>: error: <reason>`` on stderr for every failure the user
+can cause (unreadable, corrupt, truncated, empty or wrong-typed bags, bad
+params files, existing outputs, infeasible configurations).  Nothing is left
+half-written on failure or Ctrl-C (KeyboardInterrupt propagates to the CLI,
+which exits 130).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from .bag_io import STORAGE_FORMATS, BagError
+
+__all__ = ["register", "EXIT_USAGE"]
+
+EXIT_USAGE = 2
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a positive number: {text!r}")
+    return value
+
+
+def _fail(command: str, error: BaseException) -> int:
+    text = " ".join(str(error).split()) or type(error).__name__
+    print(f"cable-buoy {command}: error: {text}", file=sys.stderr)
+    return EXIT_USAGE
+
+
+def _errors():
+    """Exception types that are the user's problem (reported in one line, exit 2)."""
+    from .demo import DemoError
+    from .params_file import ParamsFileError
+    from .physics import InfeasibleSystemError, ParameterError
+    return (BagError, DemoError, ParamsFileError, ParameterError, InfeasibleSystemError,
+            OSError)
+
+
+def _guard(command: str, func):
+    def run(args) -> int:
+        try:
+            return func(args)
+        except _errors() as error:
+            return _fail(command, error)
+    return run
+
+
+# --------------------------------------------------------------------- commands
+def _make_sample_bag(args) -> int:
+    from .sample_bag import write_sample_bag
+    from .sample_record import SampleRecordConfig
+
+    config = SampleRecordConfig(hours=args.hours, seed=args.seed)
+    compress = None if args.compress is None else args.compress
+    if compress and args.storage != "mcap":
+        raise BagError("--compress needs --storage mcap")
+    info = write_sample_bag(args.out, config, storage=args.storage, compress=compress,
+                            overwrite=args.force)
+    counts = info["counts"]
+    print(f"wrote {args.out}: {counts['/current']} /current + {counts['/buoy_parameters']} "
+          f"/buoy_parameters messages, {config.duration_s / 3600:.2f} h at "
+          f"{config.rate_hz:g} Hz ({args.storage}{', zstd' if info['compressed'] else ''})")
+    return 0
+
+
+def _replay(args) -> int:
+    from .replay import config_from_params_file, replay_bag
+
+    config = config_from_params_file(args.params, current_topic=args.current_topic,
+                                     parameters_topic=args.parameters_topic)
+    for name in config.ignored:
+        print(f"cable-buoy replay: warning: ignoring unknown parameter '{name}' "
+              "(as the node does)", file=sys.stderr)
+    result = replay_bag(args.in_bag, args.out_bag, config, csv_path=args.csv,
+                        storage=args.storage, progress=args.progress, overwrite=args.force,
+                        compress=args.compress)
+    outcomes = ", ".join(f"{k} {v}" for k, v in sorted(result.outcomes.items()))
+    print(f"replayed {result.messages_read} messages ({outcomes}) in {result.seconds:.1f} s "
+          f"({result.rate:.0f} msg/s) -> {args.out_bag}"
+          + (f", {args.csv}" if args.csv else ""))
+    return 0
+
+
+def _plot(args) -> int:
+    from .plotting import format_summary, load_results, plot_results, summarize
+
+    results = load_results(args.source)
+    path = plot_results(results, args.out, title=args.title)
+    if not args.quiet:
+        print(format_summary(summarize(results)))
+    print(f"wrote {path}")
+    return 0
+
+
+def _demo(args) -> int:
+    from .demo import run_demo
+
+    run_demo(bag=args.bag, params=args.params, rate=args.rate, out_dir=args.out_dir,
+             plot=not args.no_plot)
+    return 0
+
+
+def register(subparsers) -> None:
+    """Add make-sample-bag, replay, plot and demo to ``subparsers`` (argparse)."""
+    p = subparsers.add_parser(
+        "make-sample-bag", help="write a synthetic tidal current record as a rosbag2 bag",
+        description="Synthetic 1 Hz current record (M2 tide, drift, turbulence, a veer) on "
+                    "/current plus buoy_parameters changes, as a rosbag2 bag directory.")
+    p.add_argument("out", help="output bag directory (must not exist unless --force)")
+    p.add_argument("--hours", type=_positive, default=12.42,
+                   help="record length in hours (default 12.42 = one M2 cycle)")
+    p.add_argument("--storage", choices=STORAGE_FORMATS, default="sqlite3",
+                   help="storage plugin (default sqlite3)")
+    p.add_argument("--compress", action=argparse.BooleanOptionalAction, default=None,
+                   help="zstd chunk compression (mcap only; default on for mcap)")
+    p.add_argument("--seed", type=int, default=20240601, help="random seed (reproducible)")
+    p.add_argument("--force", action="store_true", help="replace an existing output")
+    p.set_defaults(run=_guard("make-sample-bag", _make_sample_bag))
+
+    p = subparsers.add_parser(
+        "replay", help="run a recorded bag offline through the node's computation",
+        description="Feed every /current and /buoy_parameters message of IN_BAG to the "
+                    "node's logic and write what the node publishes into OUT_BAG.")
+    p.add_argument("in_bag", help="input bag (directory, .db3 or .mcap)")
+    p.add_argument("out_bag", help="output bag directory (must not exist unless --force)")
+    p.add_argument("--params", help="ROS params file of the node (default: Table 1 defaults)")
+    p.add_argument("--csv", help="also write a CSV time series here")
+    p.add_argument("--storage", choices=STORAGE_FORMATS,
+                   help="output storage (default: that of the input)")
+    p.add_argument("--compress", action="store_true",
+                   help="zstd chunk compression of the output (mcap only)")
+    p.add_argument("--current-topic", default="/current")
+    p.add_argument("--parameters-topic", default="/buoy_parameters")
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                   help="progress bar on stderr (default: when stderr is a terminal)")
+    p.add_argument("--force", action="store_true", help="replace an existing output bag")
+    p.set_defaults(run=_guard("replay", _replay))
+
+    p = subparsers.add_parser(
+        "plot", help="plot current, tensions, frequencies and VIV intervals",
+        description="Plot an output bag (replay or live recording) or a replay CSV.")
+    p.add_argument("source", help="output bag or CSV of cable-buoy replay")
+    p.add_argument("--out", required=True, help="image file (.png, .svg, .pdf)")
+    p.add_argument("--title")
+    p.add_argument("--quiet", action="store_true", help="do not print the summary")
+    p.set_defaults(run=_guard("plot", _plot))
+
+    p = subparsers.add_parser(
+        "demo", help="live demo: node + bag player + recorder on the bundled sample",
+        description="Start mooring_monitor (use_sim_time) on config/table1.yaml, play the "
+                    "bundled sample record into it, record its outputs, summarise and plot.")
+    p.add_argument("--rate", type=_positive, default=600.0,
+                   help="playback speed factor (default 600)")
+    p.add_argument("--bag", help="record to play (default: the bundled data/sample_current)")
+    p.add_argument("--params", help="node params file (default: the bundled table1.yaml)")
+    p.add_argument("--out-dir", default="cable_buoy_demo",
+                   help="where the recorded bag, plot and logs go (default ./cable_buoy_demo)")
+    p.add_argument("--no-plot", action="store_true")
+    p.set_defaults(run=_guard("demo", _demo))

@@ -1,0 +1,458 @@
+"""Offline replay: run a recorded bag through exactly the node's computation.
+
+``cable-buoy replay IN_BAG OUT_BAG`` reads the bag message by message, feeds
+each ``current`` / ``buoy_parameters`` message to a
+:class:`cable_buoy_ros.monitor.Monitor` configured like the node (same params
+file), and writes what the ``mooring_monitor`` node publishes for that input
+-- built by the same :mod:`cable_buoy_ros.messages` functions -- into the
+output bag, at the input message's bag timestamp:
+
+* an analysis (``Update.ok``): ``/mooring_monitor/in_plane_frequencies``,
+  ``/mooring_monitor/out_of_plane_frequencies``, ``/mooring_monitor/equilibrium``,
+  ``/mooring_monitor/cable_shape``, ``/mooring_monitor/markers`` (stamped with
+  the input current's header stamp), then ``/diagnostics``;
+* a rejected or infeasible current: ``/diagnostics`` only;
+* a current within the deadband of the last analysed one: nothing, unless the
+  previous current had been rejected or the input had gone stale (then
+  ``/diagnostics``) -- the node's rule;
+* a ``buoy_parameters`` message: ``/diagnostics`` (the node's parameter mirror
+  publishes it), then, if the accepted update changed something and a current
+  is known, the re-analysis outputs and ``/diagnostics`` again; a rejected
+  one: ``/diagnostics``.
+
+Diagnostics are stamped with the node clock, which during replay is the
+record's clock (the bag timestamp of the message being processed).  The
+node's 1 s diagnostics timer is emulated in gaps of the record only: a tick
+at every whole period strictly between two consecutive inputs (so a silent
+sensor shows up as STALE statuses, as live); ticks that coincide with an
+input are not emitted, since live their order with the input is a race.
+
+Differences from a live node, by design: the node coalesces currents that
+arrive faster than it can analyse them (only the newest is analysed), the
+replay analyses every message; the node's start-up status (before any
+input) is not written.
+
+The input topics are copied to the output bag unchanged, as ``ros2 bag
+record -a`` on the live system would have them, so the output alone can be
+plotted.  ``csv`` writes one row per current message (and per parameter
+re-analysis): the measured current and the published (last good) analysis.
+
+Streaming: constant memory whatever the record's length; the output bag and
+CSV are written to temporary files next to their targets and renamed only on
+success (nothing is left behind on an error or Ctrl-C).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import math
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any, Callable, Mapping
+
+from . import messages
+from .bag_io import (BagError, BagReader, BagWriter, STORAGE_FORMATS, atomic_path, fq_topic,
+                     qos_latched)
+from .monitor import OPTION_SPECS, Monitor
+from .physics import PARAMETER_SPECS, InfeasibleSystemError, ParameterError
+
+__all__ = ["ReplayConfig", "ReplayResult", "Replayer", "replay_bag", "config_from_params_file",
+           "output_topics", "CURRENT_TYPE", "PARAMS_TYPE", "CSV_COLUMNS"]
+
+CURRENT_TYPE = "geometry_msgs/msg/TwistStamped"
+PARAMS_TYPE = "std_msgs/msg/String"
+NODE_NAME = "mooring_monitor"
+DIAGNOSTIC_PERIOD_NS = 1_000_000_000  # the node's diagnostics timer
+_NS = 1_000_000_000
+
+_OUTPUT_TYPES = (
+    ("in_plane_frequencies", "std_msgs/msg/Float64MultiArray"),
+    ("out_of_plane_frequencies", "std_msgs/msg/Float64MultiArray"),
+    ("equilibrium", "std_msgs/msg/Float64MultiArray"),
+    ("cable_shape", "nav_msgs/msg/Path"),
+    ("markers", "visualization_msgs/msg/MarkerArray"),
+)
+
+
+def output_topics(node_name: str = NODE_NAME, namespace: str = "") -> dict[str, str]:
+    """The node's output topics, fully qualified, in publication order -> type."""
+    ns = "/" + namespace.strip("/") if namespace.strip("/") else ""
+    base = f"{ns}/{node_name}"
+    out = {f"{base}/{name}": msgtype for name, msgtype in _OUTPUT_TYPES}
+    out["/diagnostics"] = "diagnostic_msgs/msg/DiagnosticArray"
+    return out
+
+
+def _diagnostic_name() -> str:
+    try:  # the node's own constant, so the two can never disagree
+        from .mooring_monitor import DIAGNOSTIC_NAME
+        return DIAGNOSTIC_NAME
+    except ImportError:  # pragma: no cover - the node module needs rclpy, as we do
+        return f"{NODE_NAME}: cable-buoy analysis"
+
+
+@dataclass
+class ReplayConfig:
+    """How the node is configured: physics parameters, monitor options, frame id."""
+
+    parameters: dict = field(default_factory=dict)
+    options: dict = field(default_factory=dict)
+    frame_id: str = "anchor"
+    current_topic: str = "/current"
+    parameters_topic: str = "/buoy_parameters"
+    node_name: str = NODE_NAME
+    diagnostics_period_ns: int | None = DIAGNOSTIC_PERIOD_NS
+    ignored: tuple = ()  # params-file names the node would ignore (with a warning)
+
+
+def config_from_params_file(path: str | os.PathLike | None, **overrides) -> ReplayConfig:
+    """ReplayConfig from a ROS params file, split the way the node splits it."""
+    parameters: dict = {}
+    options: dict = {}
+    frame_id = "anchor"
+    ignored = []
+    if path is not None:
+        from .params_file import load_params_file
+        for name, value in load_params_file(path).items():
+            if name in PARAMETER_SPECS:
+                parameters[name] = value
+            elif name in OPTION_SPECS:
+                options[name] = value
+            elif name == "frame_id":
+                frame_id = value
+            elif not name.startswith(("use_sim_time", "qos_overrides.",
+                                      "start_type_description_service")):
+                ignored.append(name)
+    return ReplayConfig(parameters=parameters, options=options, frame_id=frame_id,
+                        ignored=tuple(ignored), **overrides)
+
+
+CSV_COLUMNS_BASE = (
+    "time", "time_utc", "cause", "outcome", "current_east", "current_north", "speed",
+    "heading_deg", "analysis_stamp", "tension_buoy", "tension_anchor", "angle_buoy_deg",
+    "angle_anchor_deg",
+)
+CSV_COLUMNS = CSV_COLUMNS_BASE  # + in_plane_hz_<k>, out_of_plane_hz_<k>, viv_state, ...
+
+
+@dataclass
+class ReplayResult:
+    """What a replay did (counts per input/outcome, output messages per topic)."""
+
+    inputs: dict = field(default_factory=dict)
+    outcomes: dict = field(default_factory=dict)
+    outputs: dict = field(default_factory=dict)
+    monitor_counts: dict = field(default_factory=dict)
+    messages_read: int = 0
+    seconds: float = 0.0
+    first_stamp_ns: int | None = None
+    last_stamp_ns: int | None = None
+    out_bag: str | None = None
+    csv: str | None = None
+
+    @property
+    def rate(self) -> float:
+        return self.messages_read / self.seconds if self.seconds > 0 else float("nan")
+
+
+class Replayer:
+    """The node's decisions for a stream of input messages, as publications.
+
+    ``emit(topic, timestamp_ns, message)`` receives each output in the node's
+    publication order.  ``row(dict)`` (optional) receives CSV rows.
+    """
+
+    def __init__(self, config: ReplayConfig, emit: Callable[[str, int, Any], None],
+                 row: Callable[[dict], None] | None = None) -> None:
+        self.config = config
+        self.emit = emit
+        self.row = row
+        try:
+            self._check_frame(config.frame_id)
+            self.monitor = Monitor(config.parameters, config.options, start_ns=0)
+        except (ParameterError, InfeasibleSystemError) as exc:
+            raise BagError(f"invalid configuration: {exc}") from None
+        topics = list(output_topics(config.node_name))
+        self.t_in, self.t_out, self.t_eq, self.t_shape, self.t_markers, self.t_diag = topics
+        self.diagnostic_name = _diagnostic_name()
+        self._last_input_ns: int | None = None
+        self.outcomes: dict[str, int] = {}
+
+    @staticmethod
+    def _check_frame(value) -> None:
+        if not isinstance(value, str) or not value or any(c.isspace() for c in value):
+            raise ParameterError(f"frame_id = {value!r} must be a non-empty name without spaces")
+
+    # --------------------------------------------------------------- helpers
+    def _count(self, key: str) -> None:
+        self.outcomes[key] = self.outcomes.get(key, 0) + 1
+
+    def _diagnostics(self, now_ns: int) -> None:
+        status = self.monitor.status(now_ns)
+        self.emit(self.t_diag, now_ns, messages.diagnostic_array(
+            status, now_ns, self.diagnostic_name, self.config.frame_id))
+
+    def _outputs(self, update, now_ns: int) -> None:
+        out = messages.analysis_outputs(update.analysis, update.stamp_ns, self.config.frame_id,
+                                        update.system.buoy.diameter)
+        self.emit(self.t_in, now_ns, out.in_plane)
+        self.emit(self.t_out, now_ns, out.out_of_plane)
+        self.emit(self.t_eq, now_ns, out.equilibrium)
+        self.emit(self.t_shape, now_ns, out.cable_shape)
+        self.emit(self.t_markers, now_ns, out.markers)
+
+    def _handle_update(self, update, now_ns: int) -> None:
+        if update.ok:
+            self._outputs(update, now_ns)
+        self._diagnostics(now_ns)
+
+    def _timer(self, now_ns: int) -> None:
+        """Diagnostics timer ticks strictly between the previous input and ``now_ns``."""
+        period = self.config.diagnostics_period_ns
+        last = self._last_input_ns
+        if period and last is not None and now_ns > last:
+            tick = (last // period + 1) * period
+            while tick < now_ns:
+                self._diagnostics(tick)
+                tick += period
+        if last is None or now_ns > last:
+            self._last_input_ns = now_ns
+
+    # ----------------------------------------------------------------- inputs
+    def on_current(self, msg, now_ns: int) -> None:
+        """A TwistStamped received at node time ``now_ns`` (the bag timestamp)."""
+        self._timer(now_ns)
+        east, north, stamp_ns = messages.current_from_twist(msg)
+        if stamp_ns == 0:
+            stamp_ns = now_ns
+        monitor = self.monitor
+        had_problem = monitor.current_error is not None or monitor.is_stale(now_ns)
+        update = monitor.update_current(east, north, stamp_ns, now_ns)
+        if update is None:
+            self._count("deadband")
+            if had_problem:
+                self._diagnostics(now_ns)
+        else:
+            self._count(update.outcome)
+            self._handle_update(update, now_ns)
+        if self.row is not None:
+            self.row(self._row(now_ns, "current",
+                               "deadband" if update is None else update.outcome, east, north,
+                               update))
+
+    def on_parameters(self, msg, now_ns: int) -> None:
+        """A std_msgs/String ``buoy_parameters`` message received at ``now_ns``."""
+        self._timer(now_ns)
+        try:
+            mapping = messages.parameters_from_yaml(msg.data)
+        except messages.MessageError as exc:
+            result = self.monitor.reject_parameters(str(exc))
+        else:
+            result = self.monitor.update_parameters(mapping)
+        if result.accepted and result.changed:
+            self._diagnostics(now_ns)  # the node's parameter mirror publishes diagnostics
+        self._count("parameters_accepted" if result.accepted else "parameters_rejected")
+        if result.update is not None:
+            self._handle_update(result.update, now_ns)
+            if self.row is not None:
+                east, north = result.update.current
+                self.row(self._row(now_ns, "parameters", result.update.outcome, east, north,
+                                   result.update))
+        else:
+            self._diagnostics(now_ns)
+
+    # -------------------------------------------------------------------- csv
+    def _row(self, now_ns: int, cause: str, outcome: str, east, north, update) -> dict:
+        m = self.monitor
+        a = m.analysis
+        try:
+            e, n = float(east), float(north)
+        except (TypeError, ValueError):
+            e = n = float("nan")
+        row = {
+            "time": f"{now_ns / _NS:.9f}",
+            "time_utc": datetime.fromtimestamp(now_ns // _NS, tz=timezone.utc)
+            .strftime("%Y-%m-%dT%H:%M:%S") + f".{now_ns % _NS // 1_000_000:03d}Z",
+            "cause": cause,
+            "outcome": outcome,
+            "current_east": _g(e),
+            "current_north": _g(n),
+            "speed": _g(math.hypot(e, n)),
+            "heading_deg": _g(math.degrees(math.atan2(n, e))),
+        }
+        if a is not None:
+            eq = a.equilibrium
+            row.update({
+                "analysis_stamp": f"{m.analysis_stamp_ns / _NS:.9f}",
+                "tension_buoy": _g(eq.tension_at_buoy),
+                "tension_anchor": _g(eq.tension_at_anchor),
+                "angle_buoy_deg": _g(math.degrees(eq.angle_at_buoy)),
+                "angle_anchor_deg": _g(math.degrees(eq.angle_at_anchor)),
+            })
+            for k, v in enumerate(a.in_plane_hz, 1):
+                row[f"in_plane_hz_{k}"] = _g(v)
+            for k, v in enumerate(a.out_of_plane_hz, 1):
+                row[f"out_of_plane_hz_{k}"] = _g(v)
+        row["viv_state"] = "warning" if m.viv_active else "clear"
+        viv = getattr(update, "viv", None) if update is not None else None
+        row["viv_event"] = (viv.event or "") if viv is not None else ""
+        triggers = viv.triggers if viv is not None else ()
+        row["viv_triggers"] = ";".join(f"{t.source}:{t.direction}:{t.mode_family}:"
+                                       f"{t.nearest_mode}" for t in triggers)
+        row["status_level"] = int(m.status(now_ns).level) if cause else ""
+        return row
+
+
+def _g(value) -> str:
+    return f"{float(value):.10g}"
+
+
+class _CsvSink:
+    """Streams rows to a CSV whose columns are fixed by the initial mode count."""
+
+    def __init__(self, handle: io.TextIOBase, mode_count: int) -> None:
+        self.columns = (list(CSV_COLUMNS_BASE)
+                        + [f"in_plane_hz_{k}" for k in range(1, mode_count + 1)]
+                        + [f"out_of_plane_hz_{k}" for k in range(1, mode_count + 1)]
+                        + ["viv_state", "viv_event", "viv_triggers", "status_level"])
+        self.writer = csv.DictWriter(handle, self.columns, extrasaction="ignore", restval="")
+        self.writer.writeheader()
+        self.rows = 0
+
+    def __call__(self, row: dict) -> None:
+        self.writer.writerow(row)
+        self.rows += 1
+
+
+class _Progress:
+    """A one-line progress bar on stderr, only when stderr is a terminal."""
+
+    def __init__(self, total: int, enabled: bool | None = None, stream=None) -> None:
+        self.stream = stream or sys.stderr
+        self.enabled = (self.stream.isatty() if enabled is None else enabled) and total > 0
+        self.total = total
+        self.started = time.monotonic()
+        self.shown = 0.0
+
+    def update(self, done: int, force: bool = False) -> None:
+        if not self.enabled:
+            return
+        now = time.monotonic()
+        if not force and now - self.shown < 0.2:
+            return
+        self.shown = now
+        fraction = min(1.0, done / self.total)
+        elapsed = now - self.started
+        rate = done / elapsed if elapsed > 0 else 0.0
+        eta = (self.total - done) / rate if rate > 0 else float("nan")
+        width = 30
+        bar = "#" * int(width * fraction) + "." * (width - int(width * fraction))
+        eta_text = f"{eta:6.0f} s left" if math.isfinite(eta) else "     ? s left"
+        self.stream.write(f"\rreplay [{bar}] {100 * fraction:5.1f}% {done}/{self.total} "
+                          f"{rate:7.0f} msg/s {eta_text}")
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.enabled:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _storage_of(path: Path) -> str:
+    if path.is_file():
+        return "mcap" if path.suffix == ".mcap" else "sqlite3"
+    try:
+        from ruamel.yaml import YAML
+        meta = YAML(typ="safe").load((path / "metadata.yaml").read_text())
+        storage = meta["rosbag2_bagfile_information"]["storage_identifier"]
+        return storage if storage in STORAGE_FORMATS else "sqlite3"
+    except Exception:
+        return "sqlite3"
+
+
+def replay_bag(in_bag: str | os.PathLike, out_bag: str | os.PathLike | None,
+               config: ReplayConfig | None = None, *, csv_path: str | os.PathLike | None = None,
+               storage: str | None = None, progress: bool | None = None,
+               overwrite: bool = False, copy_inputs: bool = True,
+               compress: bool = False) -> ReplayResult:
+    """Replay ``in_bag`` into ``out_bag`` (and/or ``csv_path``); see the module doc.
+
+    ``out_bag=None`` only runs the computation (with ``csv_path``, or for
+    benchmarks).  Raises BagError (one line) for an unreadable, corrupt,
+    truncated, empty or wrong-typed bag or an invalid configuration; no
+    output exists afterwards in that case.
+    """
+    in_bag = Path(in_bag)
+    config = config or ReplayConfig()
+    cur_topic = fq_topic(config.current_topic)
+    par_topic = fq_topic(config.parameters_topic)
+    result = ReplayResult()
+    started = time.monotonic()
+    with BagReader(in_bag, {cur_topic: CURRENT_TYPE, par_topic: PARAMS_TYPE}) as reader:
+        topics = reader.topics
+        if cur_topic not in topics:
+            raise BagError(f"no {cur_topic} topic in the bag (topics: "
+                           f"{', '.join(sorted(topics)) or 'none'})", path=in_bag)
+        inputs = [t for t in (cur_topic, par_topic) if t in topics]
+        if reader.message_count([cur_topic]) == 0:
+            raise BagError(f"the bag has no messages on {cur_topic}", path=in_bag)
+        total = reader.message_count(inputs)
+        storage = storage or _storage_of(in_bag)
+        progress_bar = _Progress(total, progress)
+        counts: dict[str, int] = {}
+        in_counts = {t: 0 for t in inputs}
+        n = 0
+        with contextlib.ExitStack() as stack:
+            stack.callback(progress_bar.close)
+            writer = None
+            if out_bag is not None:
+                writer = stack.enter_context(BagWriter(out_bag, storage, overwrite=overwrite,
+                                                     compress=compress))
+                for topic, msgtype in output_topics(config.node_name).items():
+                    writer.add_topic(topic, msgtype, qos_latched())
+                if copy_inputs:
+                    for topic in inputs:
+                        writer.add_topic(topic, topics[topic], reader.offered_qos(topic))
+
+            def emit(topic: str, stamp: int, msg: Any) -> None:
+                counts[topic] = counts.get(topic, 0) + 1
+                if writer is not None:
+                    writer.write(topic, stamp, msg)
+
+            replayer = Replayer(config, emit)
+            if csv_path is not None:
+                tmp_csv = stack.enter_context(atomic_path(csv_path, overwrite=True))
+                csv_file = stack.enter_context(open(tmp_csv, "w", newline="", encoding="utf-8"))
+                replayer.row = _CsvSink(csv_file, replayer.monitor.settings.mode_count)
+            copy = writer is not None and copy_inputs
+            for bag_msg in reader.messages(inputs):
+                msg = bag_msg.decode(str(in_bag))
+                if copy:
+                    writer.write(bag_msg.topic, bag_msg.timestamp, bag_msg.data)
+                if bag_msg.topic == cur_topic:
+                    replayer.on_current(msg, bag_msg.timestamp)
+                else:
+                    replayer.on_parameters(msg, bag_msg.timestamp)
+                in_counts[bag_msg.topic] += 1
+                if result.first_stamp_ns is None:
+                    result.first_stamp_ns = bag_msg.timestamp
+                result.last_stamp_ns = bag_msg.timestamp
+                n += 1
+                progress_bar.update(n)
+            progress_bar.update(n, force=True)
+        # every context above closed without error: bag and CSV are in place
+        result.out_bag = None if out_bag is None else str(out_bag)
+        result.csv = None if csv_path is None else str(csv_path)
+    result.inputs = in_counts
+    result.outcomes = dict(replayer.outcomes)
+    result.outputs = counts
+    result.monitor_counts = dict(replayer.monitor.counts)
+    result.messages_read = n
+    result.seconds = time.monotonic() - started
+    return result

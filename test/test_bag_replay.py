@@ -1,0 +1,334 @@
+"""Offline replay, CSV and plot, and the failure modes of the bag tools (no DDS)."""
+
+from __future__ import annotations
+
+import csv
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from bag_helpers import ANALYSIS_TOPICS, REPO, cli_command, read_topics, run_cli, stamp_ns
+from cable_buoy_ros.bag_io import BagError, BagReader, BagWriter, qos_sensor_data
+from cable_buoy_ros.messages import equilibrium_from_message, equilibrium_stamp_ns
+from cable_buoy_ros.replay import config_from_params_file, output_topics, replay_bag
+from cable_buoy_ros.sample_bag import write_sample_bag
+from cable_buoy_ros.sample_record import SampleRecordConfig
+
+PARAMS = REPO / "config" / "table1.yaml"
+
+
+@pytest.fixture(scope="module")
+def bags(tmp_path_factory):
+    """A 20 min record (both storages) whose two parameter changes fall inside it."""
+    root = tmp_path_factory.mktemp("bags")
+    config = SampleRecordConfig(hours=1 / 3)
+    out = {}
+    for storage in ("sqlite3", "mcap"):
+        out[storage] = root / f"rec_{storage}"
+        write_sample_bag(out[storage], config, storage=storage)
+    out["mcap-chunks"] = _chunky_bag(root / "rec_chunks")
+    return out
+
+
+def _chunky_bag(path: Path) -> Path:
+    """80 s of /current at 1 Hz interleaved with 200 kB filler messages: many 1 MiB mcap
+    chunks, so damage in the middle sits after intact currents (and replay stays fast)."""
+    from std_msgs.msg import String
+    from cable_buoy_ros.sample_bag import current_message
+    filler = String(data="x" * 200_000)
+    t0 = 1_717_200_000 * 10**9
+    with BagWriter(path, "mcap") as w:
+        w.add_topic("/current", "geometry_msgs/msg/TwistStamped", qos_sensor_data())
+        w.add_topic("/filler", "std_msgs/msg/String")
+        for k in range(80):
+            t = t0 + k * 10**9
+            w.write("/current", t, current_message(t, 0.3 + 0.01 * k, 0.1))
+            w.write("/filler", t + 5 * 10**8, filler)
+    return path
+
+
+@pytest.fixture(scope="module")
+def replayed(bags, tmp_path_factory):
+    root = tmp_path_factory.mktemp("replayed")
+    result = run_cli("replay", bags["sqlite3"], root / "out", "--params", PARAMS,
+                     "--csv", root / "out.csv")
+    assert result.returncode == 0, result.stderr
+    return root / "out", root / "out.csv", result
+
+
+def _leftovers(directory: Path, keep: set[str]) -> list[str]:
+    return sorted(p.name for p in directory.iterdir() if p.name not in keep)
+
+
+def test_replay_publishes_what_the_node_publishes(bags, replayed):
+    out, _, result = replayed
+    assert "replayed 1202 messages" in result.stdout
+    topics = list(output_topics()) + ["/current", "/buoy_parameters"]
+    data = read_topics(out, topics)
+    inputs = read_topics(bags["sqlite3"], ["/current", "/buoy_parameters"])
+    # inputs are copied unchanged
+    assert [t for t, _ in data["/current"]] == [t for t, _ in inputs["/current"]]
+    n = len(data["/mooring_monitor/equilibrium"])
+    for topic in ANALYSIS_TOPICS:
+        assert len(data[topic]) == n
+    input_stamps = {stamp_ns(m.header) for _, m in inputs["/current"]}
+    analysed = [equilibrium_stamp_ns(equilibrium_from_message(m))
+                for _, m in data["/mooring_monitor/equilibrium"]]
+    assert set(analysed) <= input_stamps
+    # every current is analysed unless it is within the 5 mm/s deadband, plus one
+    # re-analysis per parameter change
+    deadband = 0
+    last = None
+    for _, m in inputs["/current"]:
+        v = np.array([m.twist.linear.x, m.twist.linear.y])
+        if last is not None and np.hypot(*(v - last)) <= 0.005:
+            deadband += 1
+        else:
+            last = v
+    assert n == 1200 - deadband + 2
+    # bag timestamps of outputs are the input's (record time); stamps in the headers too
+    for (t, shape), (_, eq) in zip(data["/mooring_monitor/cable_shape"],
+                                   data["/mooring_monitor/equilibrium"]):
+        assert stamp_ns(shape.header) == equilibrium_stamp_ns(equilibrium_from_message(eq))
+        assert t >= stamp_ns(shape.header)
+    # diagnostics: one per analysis and per parameter message (+1 mirror each), and the
+    # node's name/level content
+    diags = data["/diagnostics"]
+    assert len(diags) == n + 2
+    levels = {m.status[0].level[0] for _, m in diags}
+    assert levels <= {0, 1}  # OK / WARN (VIV) on this record, never ERROR or STALE
+    assert all(m.status[0].name.startswith("mooring_monitor") for _, m in diags)
+    # the buoy mass change shows in the tension
+    tensions = [equilibrium_from_message(m)["tension_buoy"]
+                for _, m in data["/mooring_monitor/equilibrium"]]
+    assert max(tensions) > 1100 and min(tensions) < 900
+    # metadata: latched output QoS, node's fully-qualified names
+    meta = yaml.safe_load((out / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    profiles = {t["topic_metadata"]["name"]: t["topic_metadata"]["offered_qos_profiles"][0]
+                for t in meta["topics_with_message_count"]}
+    assert profiles["/mooring_monitor/equilibrium"]["durability"] == "transient_local"
+    assert profiles["/mooring_monitor/equilibrium"]["depth"] == 1
+    assert profiles["/current"]["reliability"] == "best_effort"
+
+
+def test_replay_is_deterministic_and_storage_independent(bags, replayed, tmp_path):
+    out, _, _ = replayed
+    result = replay_bag(bags["mcap"], tmp_path / "again", config_from_params_file(PARAMS))
+    assert result.outcomes["parameters_accepted"] == 2
+    with BagReader(out) as a, BagReader(tmp_path / "again") as b:
+        assert a.topics == b.topics
+        assert a.message_count() == b.message_count()
+        ma = [(m.topic, m.timestamp, msg) for (m, msg), _ in zip(a.decoded(), range(3000))]
+        mb = [(m.topic, m.timestamp, msg) for (m, msg), _ in zip(b.decoded(), range(3000))]
+    # identical messages (field by field: CDR padding bytes are not initialised by the
+    # serializer, so the raw bytes may differ), same order and stamps
+    assert len(ma) == len(mb)
+    for x, y in zip(ma, mb):
+        assert x == y
+    assert (tmp_path / "again" / "again.mcap").is_file()
+
+
+def test_csv_columns_and_rows(replayed):
+    _, csv_path, _ = replayed
+    with csv_path.open() as handle:
+        rows = list(csv.DictReader(handle))
+    assert len(rows) == 1200 + 2  # one per current, one per parameter re-analysis
+    first = rows[0]
+    for column in ("time", "current_east", "current_north", "speed", "tension_buoy",
+                   "tension_anchor", "in_plane_hz_1", "in_plane_hz_6", "out_of_plane_hz_1",
+                   "viv_state"):
+        assert column in first
+    assert {r["viv_state"] for r in rows} <= {"warning", "clear"}
+    assert {r["outcome"] for r in rows} <= {"ok", "deadband"}
+    assert [r["cause"] for r in rows].count("parameters") == 2
+    times = [float(r["time"]) for r in rows]
+    assert times == sorted(times)
+    speed = np.array([float(r["speed"]) for r in rows])
+    east = np.array([float(r["current_east"]) for r in rows])
+    north = np.array([float(r["current_north"]) for r in rows])
+    assert np.allclose(speed, np.hypot(east, north), rtol=1e-8)
+    f1 = np.array([float(r["in_plane_hz_1"]) for r in rows])
+    assert np.all((f1 > 0.03) & (f1 < 0.1))
+
+
+def test_plot_from_bag_and_csv(replayed, tmp_path):
+    out, csv_path, _ = replayed
+    for source, name in ((out, "bag.png"), (csv_path, "csv.png")):
+        result = run_cli("plot", source, "--out", tmp_path / name)
+        assert result.returncode == 0, result.stderr
+        assert "tension at buoy" in result.stdout
+        data = (tmp_path / name).read_bytes()
+        assert data.startswith(b"\x89PNG\r\n\x1a\n") and len(data) > 20000
+    assert _leftovers(tmp_path, {"bag.png", "csv.png"}) == []
+    from cable_buoy_ros.plotting import load_results, summarize
+    a, b = summarize(load_results(out)), summarize(load_results(csv_path))
+    assert a["updates"] == b["updates"]
+    assert a["tension_buoy"] == pytest.approx(b["tension_buoy"], rel=1e-8)
+    assert len(a["viv_intervals"]) == len(b["viv_intervals"])
+
+
+# ------------------------------------------------------------------ failures
+def _copy(src: Path, dst: Path) -> Path:
+    shutil.copytree(src, dst)
+    return dst
+
+
+def _storage_file(bag: Path) -> Path:
+    return next(p for p in bag.iterdir() if p.suffix in (".db3", ".mcap"))
+
+
+def _truncate(bag: Path, fraction: float) -> Path:
+    f = _storage_file(bag)
+    data = f.read_bytes()
+    f.write_bytes(data[:int(len(data) * fraction)])
+    return bag
+
+
+def _corrupt(bag: Path) -> Path:
+    f = _storage_file(bag)
+    data = bytearray(f.read_bytes())
+    rng = np.random.default_rng(7)
+    start = len(data) // 2
+    data[start:start + 4000] = rng.integers(0, 256, 4000, dtype=np.uint8).tobytes()
+    f.write_bytes(bytes(data))
+    return bag
+
+
+def _corrupt_record(bag: Path, marker: bytes = b"enu\x00", nth: int = 40) -> Path:
+    """Overwrite the bytes around the ``nth`` occurrence of ``marker`` (inside a /current
+    message): the record structure breaks there, as with a bad disk block."""
+    f = _storage_file(bag)
+    data = bytearray(f.read_bytes())
+    pos = -1
+    for _ in range(nth):
+        pos = data.index(marker, pos + 1)
+    data[pos - 64:pos + 64] = b"\xff" * 128
+    f.write_bytes(bytes(data))
+    return bag
+
+
+def _wrong_typed(path: Path) -> Path:
+    from std_msgs.msg import String
+    with BagWriter(path, "sqlite3") as w:
+        w.add_topic("/current", "std_msgs/msg/String", qos_sensor_data())
+        w.write("/current", 1, String(data="1.0 m/s"))
+    return path
+
+
+def _empty(path: Path) -> Path:
+    with BagWriter(path, "mcap") as w:
+        w.add_topic("/current", "geometry_msgs/msg/TwistStamped", qos_sensor_data())
+    return path
+
+
+def _no_current(path: Path) -> Path:
+    from std_msgs.msg import String
+    with BagWriter(path, "sqlite3") as w:
+        w.add_topic("/buoy_parameters", "std_msgs/msg/String")
+        w.write("/buoy_parameters", 1, String(data="{buoy.mass: 60.0}"))
+    return path
+
+
+CASES = {
+    "truncated-mcap": (lambda b, d: _truncate(_copy(b["mcap"], d), 0.6),
+                       ["truncated", "topic /current", "message offset"]),
+    "truncated-sqlite3": (lambda b, d: _truncate(_copy(b["sqlite3"], d), 0.6),
+                          ["truncated at byte"]),
+    "corrupt-mcap": (lambda b, d: _corrupt_record(_copy(b["mcap-chunks"], d)),
+                     ["corrupt", "topic /current", "message offset"]),
+    "corrupt-mcap-first-chunk": (lambda b, d: _corrupt(_copy(b["mcap"], d)),
+                                 ["corrupt", "no message is readable"]),
+    "corrupt-sqlite3": (lambda b, d: _corrupt(_copy(b["sqlite3"], d)), ["malformed"]),
+    "wrong-type": (lambda b, d: _wrong_typed(d),
+                   ["/current has type std_msgs/msg/String, expected "
+                    "geometry_msgs/msg/TwistStamped"]),
+    "empty": (lambda b, d: _empty(d), ["no messages on /current"]),
+    "no-current-topic": (lambda b, d: _no_current(d), ["no /current topic"]),
+    "not-a-bag": (lambda b, d: (d.mkdir(), d)[1], ["no metadata.yaml"]),
+    "missing": (lambda b, d: d, ["no such bag"]),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_bad_input_bag_exit_2_one_line_nothing_written(bags, tmp_path, case):
+    make, expected = CASES[case]
+    bad = make(bags, tmp_path / "bad")
+    out_dir = tmp_path / "outputs"
+    out_dir.mkdir()
+    result = run_cli("replay", bad, out_dir / "out", "--csv", out_dir / "out.csv")
+    assert result.returncode == 2, (result.stdout, result.stderr)
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith("cable-buoy replay: error: ")
+    for text in expected:
+        assert text in lines[0]
+    assert "Traceback" not in result.stderr
+    assert list(out_dir.iterdir()) == []  # no bag, no CSV, no temporary files
+
+
+def test_truncated_mcap_error_names_the_last_good_message(bags, tmp_path):
+    bad = _truncate(_copy(bags["mcap-chunks"], tmp_path / "bad"), 0.5)
+    with pytest.raises(BagError) as info:
+        with BagReader(bad) as reader:
+            list(reader.messages())
+    err = info.value
+    assert err.topic in ("/current", "/filler") and err.offset > 10 and err.timestamp > 0
+    assert "truncated" in str(err)
+    with BagReader(bags["mcap-chunks"]) as reader:
+        good = list(reader.messages())
+    assert good[err.offset].timestamp == err.timestamp  # really the last intact one
+
+
+def test_other_user_errors_exit_2(bags, tmp_path):
+    (tmp_path / "exists").mkdir()
+    bad_params = tmp_path / "bad.yaml"
+    bad_params.write_text("mooring_monitor:\n  ros__parameters:\n    buoy:\n      mass: -3.0\n")
+    cases = [
+        (["replay", bags["mcap"], tmp_path / "exists"], "exists already"),
+        (["replay", bags["mcap"], tmp_path / "o1", "--params", tmp_path / "nope.yaml"],
+         "not found"),
+        (["replay", bags["mcap"], tmp_path / "o2", "--params", bad_params], "buoy.mass"),
+        (["replay", bags["mcap"], tmp_path / "o3", "--storage", "sqlite3", "--compress"],
+         "mcap"),
+        (["plot", tmp_path / "nothing", "--out", tmp_path / "x.png"], "no such"),
+        (["plot", bags["mcap"], "--out", tmp_path / "x.png"], "not an output bag"),
+        (["make-sample-bag", tmp_path / "s", "--hours", "-1"], "positive"),
+    ]
+    for args, text in cases:
+        result = run_cli(*args)
+        assert result.returncode == 2, (args, result.stderr)
+        assert len(result.stderr.strip().splitlines()) == 1, result.stderr
+        assert text in result.stderr, (text, result.stderr)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.yaml", "exists"]
+
+
+def test_ctrl_c_leaves_nothing_behind(tmp_path):
+    bag = tmp_path / "long"
+    write_sample_bag(bag, SampleRecordConfig(hours=6.0), storage="mcap")
+    out_dir = tmp_path / "outputs"
+    out_dir.mkdir()
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(REPO)
+    process = subprocess.Popen(cli_command("replay", bag, out_dir / "out", "--csv",
+                                           out_dir / "out.csv"),
+                               env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True)
+    # wait until it is writing (temporary outputs exist), then interrupt
+    deadline = time.monotonic() + 30
+    while not any(out_dir.iterdir()) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert any(p.name.endswith(".partial") or ".partial" in p.name for p in out_dir.iterdir())
+    time.sleep(0.5)
+    process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=30)
+    assert process.returncode == 130, stderr
+    assert "Traceback" not in stderr
+    assert list(out_dir.iterdir()) == []

@@ -1,4 +1,4 @@
-"""The ``cable-buoy`` command line: analysis, the paper's figures and bag tools.
+"""The cable-buoy command line: analysis, the paper's figures and bag tools.
 
 Every failure the user can cause (bad arguments, unreadable or invalid
 files, infeasible systems) ends with one line on stderr and exit code 2.
@@ -11,6 +11,7 @@ import json
 import math
 import sys
 
+from . import bag_cli
 from .figures import FIGURES, save_figure, table1_strain
 from .monitor import OPTION_SPECS
 from .params_file import ParamsFileError, load_params_file
@@ -173,6 +174,8 @@ def build_parser() -> argparse.ArgumentParser:
     sweep_parser.add_argument("--figure", choices=sorted(FIGURES), required=True)
     sweep_parser.add_argument("--out", required=True, help="output PNG path")
     sweep_parser.set_defaults(run=_sweep)
+
+    bag_cli.register(commands)
 
     return parser
 

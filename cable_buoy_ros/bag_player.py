@@ -9,7 +9,8 @@ clock.  No rosbag2 installation is needed.
 
 Timing: message ``k`` goes out at wall time ``t0 + (stamp_k - stamp_0) / rate``;
 ``/clock`` is set to ``stamp_k`` just before it and advanced at ``--clock-hz``
-(wall) in between.  A player that falls behind publishes at once, so no
+(wall) in between; before the first message it is held at the bag's start time
+for ``--clock-lead`` seconds (default 0.25) so subscribers' clocks are set.  A player that falls behind publishes at once, so no
 message is ever dropped or reordered.
 
 QoS: each topic is offered with the profile the bag recorded for it; topics
@@ -89,6 +90,7 @@ class BagPlayer:
     def __init__(self, node, bag: str | Path, *, rate: float = 1.0, loop: bool = False,
                  clock: bool = True, clock_hz: float = 40.0,
                  topics: Iterable[str] | None = None, progress: bool | None = None,
+                 clock_lead: float = 0.25,
                  sleep: Callable[[float], None] = time.sleep) -> None:
         if not (math.isfinite(rate) and rate > 0):
             raise ValueError(f"rate = {rate!r} must be a positive number")
@@ -99,6 +101,7 @@ class BagPlayer:
         self.rate = float(rate)
         self.loop = loop
         self.clock_hz = float(clock_hz)
+        self.clock_lead = max(0.0, float(clock_lead))
         self.topics = None if topics is None else list(topics)
         self.progress = sys.stderr.isatty() if progress is None else progress
         self._sleep = sleep
@@ -198,6 +201,13 @@ class BagPlayer:
             return
         span = max(1, end - start)
         tick = 1.0 / self.clock_hz
+        if self._clock_pub is not None and self.clock_lead > 0:
+            # hold /clock at the start time first, so every subscriber's clock is set
+            # before the first message arrives (no message is received at time 0)
+            lead_end = time.monotonic() + self.clock_lead
+            while time.monotonic() < lead_end and not self._stop:
+                self._publish_clock(start)
+                self._sleep(min(tick, max(0.0, lead_end - time.monotonic())))
         wall0 = time.monotonic()
         next_clock = wall0
         last_progress = 0.0
@@ -248,6 +258,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--no-clock", action="store_true", help="do not publish /clock")
     p.add_argument("--clock-hz", type=float, default=40.0,
                    help="/clock publication rate between messages, wall Hz (default 40)")
+    p.add_argument("--clock-lead", type=float, default=0.25,
+                   help="wall seconds /clock is held at the start time before the first "
+                        "message (default 0.25)")
     p.add_argument("--delay", type=float, default=0.0,
                    help="wall seconds to wait before playing (default 0)")
     p.add_argument("--wait-for-subscribers", type=float, default=0.0, metavar="TIMEOUT",
@@ -280,7 +293,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         node = rclpy.create_node("bag_player")
         player = BagPlayer(node, args.bag, rate=args.rate, loop=args.loop,
                            clock=not args.no_clock, clock_hz=args.clock_hz,
-                           topics=args.topics, progress=args.progress)
+                           topics=args.topics, progress=args.progress,
+                           clock_lead=args.clock_lead)
         if args.wait_for_subscribers > 0 and not player.wait_for_subscribers(
                 args.wait_for_subscribers, count=max(1, args.min_subscribers)):
             node.get_logger().warning(

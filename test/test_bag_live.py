@@ -1,0 +1,164 @@
+"""Bag -> live node over DDS -> recorded outputs equal the offline replay (real processes).
+
+The node runs as a subprocess with ``use_sim_time``, ``bag_player`` as a
+subprocess publishing the bag and ``/clock``, the recorder in the test on the
+simulated clock.  The offline ``replay`` of the same bag must give the same
+analyses (same stamps, values within float tolerance) and every diagnostic
+status the replay writes must be one the node published.
+"""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from bag_helpers import (ANALYSIS_TOPICS, REPO, compare_analysis_outputs, read_topics,
+                         run_cli, status_key)
+from conftest import node_environment
+from cable_buoy_ros.recorder import BagRecorder, monitor_output_topics
+from cable_buoy_ros.replay import config_from_params_file, output_topics, replay_bag
+from cable_buoy_ros.sample_bag import write_sample_bag
+from cable_buoy_ros.sample_record import SampleRecordConfig
+
+PARAMS = REPO / "config" / "table1.yaml"
+RATE = 20.0  # 50 ms between currents: the node (a few ms per analysis) never coalesces
+
+
+def _player(bag: Path, domain: int, workdir: Path, *args: str) -> subprocess.Popen:
+    log = (workdir / "player.log").open("wb")
+    return subprocess.Popen([sys.executable, "-m", "cable_buoy_ros.bag_player", str(bag),
+                             *args], env=node_environment(domain), stdin=subprocess.DEVNULL,
+                            stdout=log, stderr=subprocess.STDOUT)
+
+
+def _sim_node(ros, name: str):
+    import rclpy
+    from rclpy.parameter import Parameter
+    node = rclpy.create_node(name, context=ros.context,
+                             parameter_overrides=[Parameter("use_sim_time", value=True)])
+    ros.executor.add_node(node)
+    return node
+
+
+@pytest.mark.parametrize("storage", ["sqlite3", "mcap"])
+def test_live_node_fed_by_bag_player_matches_offline_replay(storage, tmp_path, ros,
+                                                            ros_domain, launch_node):
+    bag = tmp_path / "record"
+    # 4 minutes at 1 Hz with both buoy_parameters changes inside
+    write_sample_bag(bag, SampleRecordConfig(hours=4 / 60), storage=storage)
+    offline_bag = tmp_path / "offline"
+    offline = replay_bag(bag, offline_bag, config_from_params_file(PARAMS))
+    expected = offline.outputs["/mooring_monitor/equilibrium"]
+    assert offline.outcomes["parameters_accepted"] == 2 and expected > 200
+
+    node = launch_node(params={"use_sim_time": True})
+    recorder_node = _sim_node(ros, "test_recorder")
+    live_bag = tmp_path / "live"
+    recorder = BagRecorder(recorder_node, live_bag, monitor_output_topics(), storage=storage)
+    try:
+        ros.spin_until(recorder.matched, 20.0, "recorder matched to the node's outputs")
+        player = _player(bag, ros_domain, tmp_path, "--rate", str(RATE),
+                         "--wait-for-subscribers", "20", "--linger", "0.5")
+        try:
+            ros.spin_until(lambda: player.poll() is not None, 60.0, "bag_player to finish")
+        finally:
+            if player.poll() is None:
+                player.kill()
+        log = (tmp_path / "player.log").read_text()
+        assert player.returncode == 0, log
+        assert "played 242 messages" in log
+        eq = "/mooring_monitor/equilibrium"
+        ros.spin_until(lambda: recorder.counts[eq] >= expected, 20.0,
+                       f"{expected} analyses from the node")
+        ros.spin_for(0.5)
+        # the player offered what the node expects: sensor data for current
+        infos = ros.node.get_subscriptions_info_by_topic("/current")
+        assert any(i.node_name == "mooring_monitor" for i in infos)
+    except BaseException:
+        recorder.abort()
+        raise
+    recorder.close()
+    assert node.running()
+
+    topics = list(output_topics())
+    live = read_topics(live_bag, topics)
+    off = read_topics(offline_bag, topics)
+    n = compare_analysis_outputs(live, off)
+    assert n == expected
+    # the recorder's bag timestamps are receive times on the simulated clock: at or after
+    # the input's stamp, and close to it
+    for (t_live, _), (t_off, _) in zip(live[eq], off[eq]):
+        assert 0 <= t_live - t_off < 5e9
+    # diagnostics: every status of the replay (content, minus the clock-dependent age)
+    # was published by the node; the node also publishes its 1 s timer statuses
+    live_status = {status_key(m) for _, m in live["/diagnostics"]}
+    offline_status = [status_key(m) for _, m in off["/diagnostics"]]
+    missing = [k for k in offline_status if k not in live_status]
+    assert not missing, f"{len(missing)} of {len(offline_status)} replay statuses not live: " \
+        f"{missing[0][3]!r}"
+    assert len(live["/diagnostics"]) >= len(offline_status)
+
+
+def test_bag_player_clock_qos_and_clean_ctrl_c(tmp_path, ros, ros_domain):
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rosgraph_msgs.msg import Clock
+
+    bag = tmp_path / "record"
+    write_sample_bag(bag, SampleRecordConfig(hours=1.0), storage="mcap")
+    clock = ros.subscribe(Clock, "/clock",
+                          QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT))
+    player = _player(bag, ros_domain, tmp_path, "--rate", "10")
+    try:
+        ros.spin_until(lambda: len(clock) > 20, 20.0, "/clock messages")
+        stamps = [m.clock.sec + m.clock.nanosec * 1e-9 for m in clock.messages]
+        start = 1_717_200_000
+        assert stamps[0] == start  # held at the bag's start before the first message
+        assert stamps == sorted(stamps) and stamps[-1] > start
+        # offered QoS: sensor data on /current, reliable + transient local on parameters
+        ros.spin_until(lambda: ros.node.get_publishers_info_by_topic("/buoy_parameters"),
+                       10.0, "player's publishers")
+        current = ros.node.get_publishers_info_by_topic("/current")[0].qos_profile
+        params = ros.node.get_publishers_info_by_topic("/buoy_parameters")[0].qos_profile
+        assert current.reliability == ReliabilityPolicy.BEST_EFFORT
+        assert params.reliability == ReliabilityPolicy.RELIABLE
+        assert params.durability.name == "TRANSIENT_LOCAL"
+        time.sleep(0.5)
+        player.send_signal(signal.SIGINT)
+        code = player.wait(15)
+    finally:
+        if player.poll() is None:
+            player.kill()
+    log = (tmp_path / "player.log").read_text()
+    assert code == 130, log
+    assert "Traceback" not in log
+
+
+def test_bag_player_bad_bag_exit_2(tmp_path, ros_domain):
+    (tmp_path / "empty").mkdir()
+    player = _player(tmp_path / "empty", ros_domain, tmp_path)
+    assert player.wait(30) == 2
+    log = (tmp_path / "player.log").read_text()
+    assert "bag_player: error:" in log and "metadata.yaml" in log
+    assert "Traceback" not in log
+
+
+def test_demo_runs_the_live_pipeline(tmp_path, ros_domain):
+    bag = tmp_path / "record"
+    write_sample_bag(bag, SampleRecordConfig(hours=3 / 60), storage="mcap")
+    out = tmp_path / "demo"
+    result = run_cli("demo", "--bag", bag, "--rate", "30", "--out-dir", out,
+                     env=node_environment(ros_domain), timeout=120)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "updates" in result.stdout and "tension at buoy" in result.stdout
+    assert "VIV warning" in result.stdout
+    png = out / "monitor_outputs.png"
+    assert png.read_bytes().startswith(b"\x89PNG")
+    recorded = read_topics(out / "monitor_outputs", list(ANALYSIS_TOPICS))
+    assert len(recorded["/mooring_monitor/equilibrium"]) > 100
+    assert sorted(p.name for p in out.iterdir()) == [
+        "bag_player.log", "monitor_outputs", "monitor_outputs.png", "mooring_monitor.log"]

@@ -528,8 +528,9 @@ class Monitor:
         except ParameterError as exc:
             self._current_error = f"current rejected: {exc}"
             self.counts["currents_rejected"] += 1
-            return Update("current", "rejected", stamp_ns, (east, north), error=self._current_error,
-                          system=self._system, settings=self._settings)
+            return Update("current", "rejected", stamp_ns, (east, north),
+                          error=self._current_error, system=self._system,
+                          settings=self._settings)
         self._current_error = None
         self._received_ns = int(stamp_ns if received_ns is None else received_ns)
         if self._current is not None and \

@@ -42,13 +42,28 @@ applied in the post-set callback (re-analysis of the latest current).  An
 accepted ``buoy_parameters`` message is mirrored into the ROS parameters so
 ``ros2 param get`` always shows the model in use.
 
+Rejections: a rejected parameter-service set is answered to its caller with the
+reason (and logged); rejected topic inputs (``current``, ``buoy_parameters``),
+which have no reply channel, turn the diagnostics to ERROR with the reason
+until the next accepted input of that kind.  The last good outputs stay
+latched in every case.
+
+Stamps: analysis outputs carry the stamp of the current they were computed for
+(also when a parameter change re-analyses it); an unstamped current (stamp 0)
+gets the node clock at reception.  Diagnostics carry the node clock, which is
+also what staleness is measured on, so ``use_sim_time`` works throughout.
+The latched ``/diagnostics`` publisher is compatible with the usual volatile
+subscribers (diagnostic_aggregator, rqt).
+
 Startup with an invalid or statically infeasible configuration logs one FATAL
 line and exits with status 1.  SIGINT / SIGTERM exit cleanly with status 0.
 """
 
 from __future__ import annotations
 
+import math
 import sys
+import time
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
@@ -85,6 +100,8 @@ NODE_NAME = "mooring_monitor"
 DIAGNOSTIC_NAME = f"{NODE_NAME}: cable-buoy analysis"
 DEFAULT_FRAME_ID = "anchor"
 DIAGNOSTIC_PERIOD = 1.0  # s, node clock
+VIV_LOG_PERIOD = 10.0    # s between VIV warning log lines while the warning is active
+ERROR_LOG_PERIOD = 5.0   # s between log lines for rejected currents / infeasible analyses
 
 #: sensor-data QoS with depth 1: only the newest current matters.
 CURRENT_QOS = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT,
@@ -160,6 +177,7 @@ class MooringMonitorNode(Node):
         super().__init__(NODE_NAME, **kwargs)
         self._mirroring = False
         self._pending = False
+        self._last_log: dict[str, float] = {}
         self._latest_current: TwistStamped | None = None
         self._latest_received_ns = 0
         self._declare_all()
@@ -340,29 +358,41 @@ class MooringMonitorNode(Node):
 
     # --------------------------------------------------------------- outputs
     def _handle_update(self, update) -> None:
-        log = self.get_logger()
         if update.ok:
             self._publish_outputs(update.analysis, update.stamp_ns, update.system)
             viv = update.viv
             if viv is not None:
                 if viv.event == "cleared":
-                    log.info("VIV warning cleared")
-                elif viv.active and viv.triggers:
-                    log.warn(self.monitor.status(self._now_ns()).message,
-                             throttle_duration_sec=10.0)
-        elif update.outcome == "rejected":
-            log.warn(update.error, throttle_duration_sec=5.0)
-        else:
-            log.warn(update.error, throttle_duration_sec=5.0)
+                    self.get_logger().info("VIV warning cleared")
+                elif viv.active and viv.triggers and self._throttle("viv", VIV_LOG_PERIOD,
+                                                                    viv.event == "raised"):
+                    self.get_logger().warn(self.monitor.status(self._now_ns()).message)
+        elif self._throttle(update.outcome, ERROR_LOG_PERIOD):
+            self.get_logger().warn(update.error)
         self._publish_diagnostics()
 
+    def _throttle(self, key: str, period: float, force: bool = False) -> bool:
+        """True at most once per ``period`` seconds (wall clock) per key, or when forced.
+
+        Throttling here, not with the logger's ``throttle_duration_sec``: an rclpy log
+        call costs ~1 ms (caller lookup) even when it is throttled away.
+        """
+        now = time.monotonic()
+        if force or now - self._last_log.get(key, -math.inf) >= period:
+            self._last_log[key] = now
+            return True
+        return False
+
     def _publish_outputs(self, analysis, stamp_ns: int, system) -> None:
-        out = messages.analysis_outputs(analysis, stamp_ns, self._frame_id, system.buoy.diameter)
-        self._pub_in_plane.publish(out.in_plane)
-        self._pub_out_of_plane.publish(out.out_of_plane)
-        self._pub_equilibrium.publish(out.equilibrium)
-        self._pub_shape.publish(out.cable_shape)
-        self._pub_markers.publish(out.markers)
+        """Publish the five outputs, cheapest (the frequencies) first."""
+        self._pub_in_plane.publish(messages.frequencies_message(analysis.in_plane_hz,
+                                                                "in_plane_hz"))
+        self._pub_out_of_plane.publish(messages.frequencies_message(analysis.out_of_plane_hz,
+                                                                    "out_of_plane_hz"))
+        self._pub_equilibrium.publish(messages.equilibrium_message(analysis, stamp_ns))
+        self._pub_shape.publish(messages.path_message(analysis, self._frame_id, stamp_ns))
+        self._pub_markers.publish(messages.marker_array(analysis, self._frame_id, stamp_ns,
+                                                        system.buoy.diameter))
 
     def _publish_diagnostics(self) -> None:
         now = self._now_ns()

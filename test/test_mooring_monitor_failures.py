@@ -10,7 +10,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pytest
 
 from cable_buoy_ros.monitor import DEFAULT_VIV_CLEAR_AFTER, DEFAULT_VIV_MARGIN
 from cable_buoy_ros.params_file import load_params_file
@@ -39,10 +38,10 @@ def test_invalid_currents_are_rejected_and_outputs_kept(ros, monitor_io, launch_
     monitor_io.send_current(0.5, 0.0, 1 * S)
     outputs = monitor_io.wait_outputs(1 * S)
     stamp = 1
-    for rejected, (east, north, reason) in enumerate([(math.nan, 0.0, "not finite"), (0.0, math.inf, "not finite"),
-                                (-math.inf, math.nan, "not finite"),
-                                (8.0, 8.0, "exceeds 10 m/s"), (0.0, -10.5, "exceeds 10 m/s")],
-                                                     start=1):
+    cases = [(math.nan, 0.0, "not finite"), (0.0, math.inf, "not finite"),
+             (-math.inf, math.nan, "not finite"),
+             (8.0, 8.0, "exceeds 10 m/s"), (0.0, -10.5, "exceeds 10 m/s")]
+    for rejected, (east, north, reason) in enumerate(cases, start=1):
         n = monitor_io.count()
         stamp += 1
         monitor_io.send_current(east, north, stamp * S)

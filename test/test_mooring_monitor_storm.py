@@ -153,13 +153,19 @@ def test_storm_bounded_memory_latest_current_and_responsive_parameters(
             return False
         values = equilibrium_from_message(latest)
         return equilibrium_stamp_ns(values) == last_stamp and values["current_east"] == LAST_EAST
-    ros.spin_until(last_analysed, 5, "the analysis of the storm's last current")
+    # (within 2 s: a queue of stale currents would take minutes to drain at ms per analysis)
+    ros.spin_until(last_analysed, 2, "the analysis of the storm's last current")
     assert len(in_plane.latest.data) == 3
     # and nothing older arrives afterwards
     ros.spin_for(0.5)
     assert last_analysed()
-    print(f"storm: {count} currents in {elapsed:.2f} s ({count / elapsed:.0f} Hz); "
-          f"parameter applied after {1e3 * (applied - requested):.1f} ms; "
+    from diagnostic_msgs.msg import DiagnosticArray
+    from conftest import status_of, values_of
+    diagnostics = ros.subscribe(DiagnosticArray, "/diagnostics")
+    ros.spin_until(lambda: len(diagnostics) > 0, 10, "diagnostics")
+    analyses = values_of(status_of(diagnostics.latest))["analyses"]
+    print(f"storm: {count} currents in {elapsed:.2f} s ({count / elapsed:.0f} Hz), "
+          f"{analyses} analyses; parameter applied after {1e3 * (applied - requested):.1f} ms; "
           f"RSS {warm[0]} -> {max(warm)} KiB")
 
 

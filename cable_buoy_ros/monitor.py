@@ -86,10 +86,13 @@ from typing import Any, Mapping
 
 from cable_buoy_ros import physics
 from cable_buoy_ros.physics import (
+    MAX_CURRENT_SPEED,
     AnalysisSettings,
+    ParameterSpec,
     InfeasibleSystemError,
     ParameterError,
     SystemParameters,
+    check_current,
     settings_from_mapping,
     system_from_mapping,
     to_mapping,
@@ -102,7 +105,6 @@ __all__ = [
     "DEFAULT_VIV_MARGIN",
     "DEFAULT_VIV_CLEAR_AFTER",
     "OPTION_SPECS",
-    "OptionSpec",
     "Level",
     "Status",
     "Update",
@@ -112,9 +114,6 @@ __all__ = [
     "Monitor",
 ]
 
-MAX_CURRENT_SPEED = 10.0
-"""Largest accepted current speed [m/s] (the physics core's limit)."""
-
 DEFAULT_DEADBAND = 0.005
 DEFAULT_STALE_TIMEOUT = 10.0
 DEFAULT_VIV_MARGIN = 0.25
@@ -123,58 +122,18 @@ DEFAULT_VIV_CLEAR_AFTER = 3
 _NS = 1_000_000_000
 
 
-@dataclass(frozen=True)
-class OptionSpec:
-    """A monitor option (a node parameter that is not a model input)."""
-
-    name: str
-    default: Any
-    unit: str
-    description: str
-    kind: str  # 'float' | 'bool'
-    minimum: float = -math.inf
-    maximum: float = math.inf
-    exclusive_minimum: bool = False
-
-    def range_text(self) -> str:
-        if self.kind == "bool":
-            return "true or false"
-        low = ">" if self.exclusive_minimum else ">="
-        unit = f" {self.unit}" if self.unit else ""
-        return f"{low} {self.minimum:g} and <= {self.maximum:g}{unit}"
-
-    def validate(self, value: Any) -> Any:
-        """Return the converted value or raise ParameterError (one line)."""
-        if self.kind == "bool":
-            if not isinstance(value, bool):
-                raise ParameterError(
-                    f"{self.name} = {value!r} has type {type(value).__name__}: must be a bool")
-            return value
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ParameterError(
-                f"{self.name} = {value!r} has type {type(value).__name__}: must be a number")
-        value = float(value)
-        if not math.isfinite(value):
-            raise ParameterError(f"{self.name} = {value!r} is not finite")
-        too_low = value <= self.minimum if self.exclusive_minimum else value < self.minimum
-        if too_low or value > self.maximum:
-            raise ParameterError(
-                f"{self.name} = {value!r} is out of range: must be {self.range_text()}")
-        return value
-
-
-OPTION_SPECS: dict[str, OptionSpec] = {
+OPTION_SPECS: dict[str, ParameterSpec] = {
     spec.name: spec
     for spec in (
-        OptionSpec("current.deadband", DEFAULT_DEADBAND, "m/s",
-                   "A current closer than this (vector difference) to the current of the last "
-                   "analysis is not re-analysed", "float", 0.0, 1.0),
-        OptionSpec("stale_timeout", DEFAULT_STALE_TIMEOUT, "s",
-                   "Diagnostics go STALE when no current was accepted for this long "
-                   "(node clock)", "float", 0.0, 86400.0, exclusive_minimum=True),
-        OptionSpec("viv.warn_multi_mode", False, "",
-                   "Also raise the VIV warning for multi-mode (several modes in band) "
-                   "excitation, not only single-mode lock-in", "bool"),
+        ParameterSpec("current.deadband", DEFAULT_DEADBAND, "m/s",
+                      "A current closer than this (vector difference) to the current of the "
+                      "last analysis is not re-analysed", 0.0, 1.0),
+        ParameterSpec("stale_timeout", DEFAULT_STALE_TIMEOUT, "s",
+                      "Diagnostics go STALE when no current was accepted for this long "
+                      "(node clock)", 0.0, 86400.0, exclusive_minimum=True),
+        ParameterSpec("viv.warn_multi_mode", False, "",
+                      "Also raise the VIV warning for multi-mode (several modes in band) "
+                      "excitation, not only single-mode lock-in", kind="bool"),
     )
 }
 
@@ -500,18 +459,9 @@ class Monitor:
 
     # ----------------------------------------------------------------- current
     def validate_current(self, east: Any, north: Any) -> tuple[float, float]:
-        """Return (east, north) as floats or raise ParameterError."""
-        try:
-            e, n = float(east), float(north)
-        except (TypeError, ValueError):
-            raise ParameterError(f"current ({east!r}, {north!r}) is not numeric") from None
-        if not (math.isfinite(e) and math.isfinite(n)):
-            raise ParameterError(f"current ({e!r}, {n!r}) m/s is not finite")
-        speed = math.hypot(e, n)
-        if speed > MAX_CURRENT_SPEED:
-            raise ParameterError(
-                f"current speed {speed:.6g} m/s exceeds {MAX_CURRENT_SPEED:g} m/s")
-        return e, n
+        """Return (east, north) as floats or raise ParameterError (physics.check_current)."""
+        check_current(east, north)
+        return float(east), float(north)
 
     def update_current(self, east: float, north: float, stamp_ns: int,
                        received_ns: int | None = None) -> Update | None:

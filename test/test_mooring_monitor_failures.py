@@ -40,7 +40,7 @@ def test_invalid_currents_are_rejected_and_outputs_kept(ros, monitor_io, launch_
     stamp = 1
     cases = [(math.nan, 0.0, "not finite"), (0.0, math.inf, "not finite"),
              (-math.inf, math.nan, "not finite"),
-             (8.0, 8.0, "exceeds 10 m/s"), (0.0, -10.5, "exceeds 10 m/s")]
+             (8.0, 8.0, "must be <= 10 m/s"), (0.0, -10.5, "must be <= 10 m/s")]
     for rejected, (east, north, reason) in enumerate(cases, start=1):
         n = monitor_io.count()
         stamp += 1

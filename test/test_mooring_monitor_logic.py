@@ -56,8 +56,8 @@ def test_analysis_equals_physics_for_the_same_input():
     (math.nan, 0.0, "not finite"),
     (0.0, math.inf, "not finite"),
     (-math.inf, 0.0, "not finite"),
-    (8.0, 8.0, "exceeds 10 m/s"),          # 11.3 m/s
-    (10.0001, 0.0, "exceeds 10 m/s"),
+    (8.0, 8.0, "must be <= 10 m/s"),          # 11.3 m/s
+    (10.0001, 0.0, "must be <= 10 m/s"),
 ])
 def test_invalid_current_is_rejected_and_keeps_the_last_good_state(east, north, reason):
     monitor = Monitor()

@@ -6,7 +6,8 @@ and a variable-tension model) and a vortex-shedding screen.  Equation
 numbers refer to "Linear vibration characteristics of cable–buoy systems".
 """
 
-from .analysis import Analysis, Sweep, analyze, required_frequency, sweep_currents
+from .analysis import (Analysis, Sweep, analyze, check_current, required_frequency,
+                       sweep_currents)
 from .equilibrium import (MAX_CURRENT_SPEED, ClosedFormComparison, Equilibrium,
                           closed_form_equilibrium, compare_closed_form, solve_equilibrium)
 from .modes import (ModalParameters, in_plane_characteristic, in_plane_eigenvalues,
@@ -20,7 +21,7 @@ from .variable_tension import default_basis_size, variable_tension_eigenvalues
 from .viv import CLASSIFICATIONS, SheddingAssessment, screen_vortex_shedding
 
 __all__ = [
-    "Analysis", "Sweep", "analyze", "required_frequency", "sweep_currents",
+    "Analysis", "Sweep", "analyze", "check_current", "required_frequency", "sweep_currents",
     "MAX_CURRENT_SPEED", "ClosedFormComparison", "Equilibrium", "closed_form_equilibrium",
     "compare_closed_form", "solve_equilibrium",
     "ModalParameters", "in_plane_characteristic", "in_plane_eigenvalues", "in_plane_mode_shape",

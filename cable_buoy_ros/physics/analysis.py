@@ -20,7 +20,8 @@ from .parameters import AnalysisSettings, ParameterError, SystemParameters
 from .variable_tension import variable_tension_eigenvalues
 from .viv import SheddingAssessment, screen_vortex_shedding, shedding_excitations
 
-__all__ = ["Analysis", "Sweep", "analyze", "sweep_currents", "required_frequency"]
+__all__ = ["Analysis", "Sweep", "analyze", "check_current", "sweep_currents",
+           "required_frequency"]
 
 
 @dataclass(frozen=True)
@@ -127,11 +128,13 @@ def required_frequency(system: SystemParameters, equilibrium: Equilibrium,
     return (1.0 + settings.band) * 2.0 * shedding
 
 
-def _check_current(current_east, current_north) -> float:
+def check_current(current_east, current_north) -> float:
+    """Speed of a current (ENU, m/s), or ParameterError if not finite or above 10 m/s."""
     for name, value in (("current east", current_east), ("current north", current_north)):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                or not math.isfinite(value):
-            raise ParameterError(f"{name} component {value!r} is not a finite number")
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ParameterError(f"{name} component {value!r} is not a number")
+        if not math.isfinite(value):
+            raise ParameterError(f"{name} component {value!r} is not finite")
     speed = math.hypot(current_east, current_north)
     if speed > MAX_CURRENT_SPEED:
         raise ParameterError(
@@ -161,7 +164,7 @@ def analyze(system: SystemParameters, current_east: float, current_north: float 
         No taut equilibrium: B - W <= m_e g L, or the current lays the cable
         on the seabed.
     """
-    speed = _check_current(current_east, current_north)
+    speed = check_current(current_east, current_north)
     equilibrium = solve_equilibrium(system, speed)
     modal = modal_parameters(system, equilibrium)
     limit_eta = required_frequency(system, equilibrium, settings) / modal.frequency_scale

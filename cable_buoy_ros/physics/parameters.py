@@ -51,8 +51,8 @@ MODELS = ("taut", "variable_tension")
 class ParameterSpec:
     """Name, default, unit, allowed range and meaning of one input.
 
-    ``kind`` is ``"float"``, ``"int"`` or ``"choice"``.  Ranges are inclusive
-    unless ``exclusive_minimum`` is set (strictly positive quantities).
+    ``kind`` is ``"float"``, ``"int"``, ``"bool"`` or ``"choice"``.  Ranges are
+    inclusive unless ``exclusive_minimum`` is set (strictly positive quantities).
     """
 
     name: str
@@ -68,6 +68,8 @@ class ParameterSpec:
     def range_text(self) -> str:
         if self.kind == "choice":
             return "one of " + ", ".join(self.choices)
+        if self.kind == "bool":
+            return "true or false"
         low = ">" if self.exclusive_minimum else ">="
         unit = f" {self.unit}" if self.unit and self.unit != "1" else ""
         return f"{low} {self.minimum:g} and <= {self.maximum:g}{unit}"
@@ -81,6 +83,11 @@ class ParameterSpec:
             if not isinstance(value, str) or value not in self.choices:
                 raise ParameterError(
                     f"{self.name} = {value!r} is not allowed: must be {self.range_text()}")
+            return value
+        if self.kind == "bool":
+            if not isinstance(value, bool):
+                raise ParameterError(
+                    f"{self.name} = {value!r} has type {type(value).__name__}: must be a bool")
             return value
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ParameterError(

@@ -1,0 +1,204 @@
+"""Vortex-shedding screen (viv.py via analyze) against independently computed frequencies.
+
+Shedding: f_s = St U / D, U = U_n = V (1/L) int sin(theta) dS for the cable (from the
+DOP853 equilibrium of fe_reference) and U = V for the buoy; cross-flow excites the
+out-of-plane modes at f_s, in-line the in-plane modes at 2 f_s.  Natural
+frequencies come from the FE of fe_reference, f = eta sqrt(P^L/m') / (2 pi L), with
+P^L, K^L, z1 and eps computed here.  A mode is in the band when |f - f_e| <= band f_e:
+one mode is lock_in, several multi_mode, none clear.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+import fe_reference as fe
+from cable_buoy_ros.physics import AnalysisSettings, SystemParameters, analyze
+
+TABLE1 = SystemParameters()
+TAUT = AnalysisSettings(model="taut", mode_count=6)
+STROUHAL, BAND = 0.2, 0.2
+
+
+class Independent:
+    """Shedding and natural frequencies of Table 1 at one current, computed without the code."""
+
+    def __init__(self, speed: float, count: int = 40, model: str = "taut"):
+        ref = fe.EquilibriumReference(TABLE1, speed)
+        self.ref = ref
+        area = math.pi / 4 * TABLE1.cable.diameter**2
+        virtual_mass = (TABLE1.cable.density + TABLE1.cable.added_mass_coefficient
+                        * TABLE1.water_density) * area
+        top = ref.tension_at_buoy
+        self.scale = math.sqrt(top / virtual_mass) / (2 * math.pi * ref.length)   # Hz per eta
+        self.normal_speed = speed * quad(lambda s: math.sin(ref.angle(s)), 0, ref.length,
+                                         epsabs=1e-13, limit=200)[0] / ref.length
+        self.shedding = {"cable": STROUHAL * self.normal_speed / TABLE1.cable.diameter,
+                         "buoy": STROUHAL * speed / TABLE1.buoy.diameter}
+        self.speed = {"cable": self.normal_speed, "buoy": speed}
+        self.diameter = {"cable": TABLE1.cable.diameter, "buoy": TABLE1.buoy.diameter}
+        eps = top / ref.stiffness
+        if model == "taut":
+            lam2 = (ref.curvature(ref.length) * ref.length)**2 / eps
+            in_plane = fe.in_plane_eta(lam2, ref.mass_ratio, eps, count)
+            out_of_plane = fe.out_of_plane_eta(ref.mass_ratio, count)
+        else:
+            p, c, z1, eps = ref.coefficients()
+            in_plane = fe.in_plane_eta(0.0, z1, eps, count, tension=p, coupling=c)
+            out_of_plane = fe.out_of_plane_eta(z1, count, tension=p)
+        self.hz = {"in_plane": in_plane * self.scale, "out_of_plane": out_of_plane * self.scale}
+
+    def expected(self, source, direction):
+        family = "out_of_plane" if direction == "cross_flow" else "in_plane"
+        excitation = self.shedding[source] * (1.0 if direction == "cross_flow" else 2.0)
+        frequencies = self.hz[family]
+        assert frequencies[-1] > (1 + BAND) * excitation, "not enough reference modes"
+        distance = np.abs(frequencies - excitation) / excitation
+        band = tuple(int(i) + 1 for i in np.flatnonzero(distance <= BAND)) \
+            if excitation > 0 else ()
+        margin = float(np.min(np.abs(distance - BAND))) if excitation > 0 else 1.0
+        nearest = int(np.argmin(np.abs(frequencies - excitation)))
+        return {"excitation": excitation, "band": band, "margin": margin,
+                "nearest": nearest + 1, "nearest_hz": float(frequencies[nearest]),
+                "classification": ("clear", "lock_in", "multi_mode")[min(len(band), 2)]}
+
+
+def _assessment(analysis, source, direction):
+    found = [a for a in analysis.shedding if a.source == source and a.direction == direction]
+    assert len(found) == 1
+    return found[0]
+
+
+def _count_for(speed):
+    """Reference modes enough for the in-line cable excitation (2 f_s (1 + band))."""
+    return int(2 * STROUHAL * speed / TABLE1.cable.diameter * (1 + BAND) / 0.135 / math.pi) + 8
+
+
+# ----------------------------------------------------------- shedding frequencies
+@pytest.mark.parametrize("speed", (0.3, 1.0, 2.0, 4.0))
+def test_shedding_frequencies(speed):
+    independent = Independent(speed, count=4)
+    analysis = analyze(TABLE1, speed, 0.0, TAUT)
+    for source in ("cable", "buoy"):
+        cross = _assessment(analysis, source, "cross_flow")
+        in_line = _assessment(analysis, source, "in_line")
+        assert cross.mode_family == "out_of_plane" and in_line.mode_family == "in_plane"
+        assert cross.flow_speed == pytest.approx(independent.speed[source], rel=1e-3)
+        assert cross.shedding_hz == pytest.approx(independent.shedding[source], rel=1e-3), \
+            f"{source}: code {cross.shedding_hz!r} Hz vs St U_n / D = " \
+            f"{independent.shedding[source]!r} Hz"
+        assert cross.excitation_hz == cross.shedding_hz
+        assert in_line.excitation_hz == pytest.approx(2 * cross.shedding_hz, rel=1e-15)
+    buoy = _assessment(analysis, "buoy", "cross_flow")
+    assert buoy.shedding_hz == pytest.approx(STROUHAL * speed / TABLE1.buoy.diameter, rel=1e-14)
+
+
+def test_zero_current_is_clear():
+    analysis = analyze(TABLE1, 0.0, 0.0, TAUT)
+    assert len(analysis.shedding) == 4
+    for item in analysis.shedding:
+        assert item.classification == "clear"
+        assert item.shedding_hz == 0.0 and item.excitation_hz == 0.0 and item.band_modes == ()
+        assert item.reduced_velocity == 0.0
+    assert analysis.lock_in == ()
+
+
+# ----------------------------------------------------------- classification
+@pytest.fixture(scope="module")
+def screened():
+    """Independent references and the code's analysis at a set of currents (taut model)."""
+    result = {}
+    for speed in (0.05, 0.1, 0.2, 0.35, 0.6, 0.8, 1.0):
+        result[speed] = (Independent(speed, count=_count_for(speed)),
+                         analyze(TABLE1, speed, 0.0, TAUT))
+    return result
+
+
+@pytest.mark.parametrize("source", ("cable", "buoy"))
+@pytest.mark.parametrize("direction", ("cross_flow", "in_line"))
+def test_classification_against_independent_frequencies(screened, source, direction):
+    compared = 0
+    seen = set()
+    for speed, (independent, analysis) in screened.items():
+        expected = independent.expected(source, direction)
+        if expected["margin"] < 2e-3:
+            continue          # a mode within 0.2 % of the band edge: the U_n average decides
+        item = _assessment(analysis, source, direction)
+        assert item.band_modes == expected["band"], f"V = {speed}"
+        assert item.classification == expected["classification"], f"V = {speed}"
+        assert item.nearest_mode == expected["nearest"], f"V = {speed}"
+        assert item.nearest_hz == pytest.approx(expected["nearest_hz"], rel=1e-6)
+        assert item.frequency_ratio == pytest.approx(expected["excitation"]
+                                                     / expected["nearest_hz"], rel=1e-3)
+        assert item.reduced_velocity == pytest.approx(
+            independent.speed[source] / (expected["nearest_hz"] * independent.diameter[source]),
+            rel=1e-3)
+        compared += 1
+        seen.add(item.classification)
+    assert compared >= 5
+    if source == "cable":
+        assert {"multi_mode"} <= seen
+
+
+def test_modes_above_the_published_count_are_screened(screened):
+    """The cable's shedding meets modes far above modes.count; the screen must still see them."""
+    checked = 0
+    for speed in (0.35, 0.6, 0.8, 1.0):
+        independent, analysis = screened[speed]
+        assert len(analysis.in_plane_hz) == TAUT.mode_count == len(analysis.out_of_plane_hz)
+        for direction in ("cross_flow", "in_line"):
+            expected = independent.expected("cable", direction)
+            if expected["margin"] < 2e-3:
+                continue
+            item = _assessment(analysis, "cable", direction)
+            assert min(item.band_modes) > TAUT.mode_count, f"V = {speed} {direction}"
+            assert item.band_modes == expected["band"] and item.classification == "multi_mode"
+            checked += 1
+    assert checked >= 4
+
+
+@pytest.fixture(scope="module")
+def buoy_lock_in_speeds():
+    """Currents (0.05-2 m/s, 0.02 steps) where the buoy's shedding has exactly one mode in band."""
+    speeds = {"cross_flow": [], "in_line": []}
+    for speed in np.round(np.arange(0.05, 2.0001, 0.02), 2):
+        independent = Independent(float(speed), count=8)
+        for direction in speeds:
+            expected = independent.expected("buoy", direction)
+            if expected["classification"] == "lock_in" and expected["margin"] > 0.01:
+                speeds[direction].append((float(speed), expected["band"][0]))
+    return speeds
+
+
+@pytest.mark.parametrize("direction", ("cross_flow", "in_line"))
+def test_buoy_shedding_locks_in_with_an_isolated_low_mode(buoy_lock_in_speeds, direction):
+    found = buoy_lock_in_speeds[direction]
+    print(f"\nbuoy {direction} lock-in (speed, mode):", found[:3], "...", found[-3:])
+    assert len(found) >= 5
+    modes_hit = {mode for _, mode in found}
+    assert min(modes_hit) <= 2                      # the pendulum or second mode
+    for speed, mode in found[::max(1, len(found) // 6)]:
+        analysis = analyze(TABLE1, speed, 0.0, TAUT)
+        item = _assessment(analysis, "buoy", direction)
+        assert item.classification == "lock_in" and item.band_modes == (mode,), f"V = {speed}"
+        assert any(a is item for a in analysis.lock_in)
+        assert abs(item.nearest_hz - item.excitation_hz) <= BAND * item.excitation_hz
+
+
+def test_variable_tension_screen_uses_variable_tension_frequencies():
+    speed = 0.6
+    independent = Independent(speed, count=_count_for(speed), model="variable_tension")
+    analysis = analyze(TABLE1, speed, 0.0, AnalysisSettings(model="variable_tension",
+                                                            mode_count=6))
+    for source in ("cable", "buoy"):
+        for direction in ("cross_flow", "in_line"):
+            expected = independent.expected(source, direction)
+            if expected["margin"] < 2e-3:
+                continue
+            item = _assessment(analysis, source, direction)
+            assert item.band_modes == expected["band"], (source, direction)
+            assert item.nearest_hz == pytest.approx(expected["nearest_hz"], rel=1e-4)

@@ -6,14 +6,16 @@
 can cause (unreadable, corrupt, truncated, empty or wrong-typed bags, bad
 params files, existing outputs, infeasible configurations).  Nothing is left
 half-written on failure or Ctrl-C (KeyboardInterrupt propagates to the CLI,
-which exits 130).
+which exits 130); SIGTERM is handled like Ctrl-C.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import signal
 import sys
+import threading
 
 from .bag_io import STORAGE_FORMATS, BagError
 
@@ -47,12 +49,23 @@ def _errors():
             OSError)
 
 
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
 def _guard(command: str, func):
     def run(args) -> int:
+        # SIGTERM cleans up like Ctrl-C (temporary outputs removed, child processes stopped)
+        previous = None
+        if threading.current_thread() is threading.main_thread():
+            previous = signal.signal(signal.SIGTERM, _interrupt)
         try:
             return func(args)
         except _errors() as error:
             return _fail(command, error)
+        finally:
+            if previous is not None:
+                signal.signal(signal.SIGTERM, previous)
     return run
 
 

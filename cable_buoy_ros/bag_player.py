@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import signal
 import sys
 import time
 from dataclasses import dataclass
@@ -315,6 +316,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         return 130
     finally:
+        # a second Ctrl-C (or a supervisor's SIGINT after the terminal's) must not
+        # interrupt the cleanup
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
         try:
             if player is not None:
                 player.close()

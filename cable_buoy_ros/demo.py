@@ -168,6 +168,8 @@ def run_demo(*, bag: str | os.PathLike | None = None, params: str | os.PathLike 
             if node_proc.poll() is not None:
                 raise DemoError(f"mooring_monitor exited with status {node_proc.returncode} "
                                 f"during playback: {_tail(node_log)}")
+        if player_proc.returncode in (130, -signal.SIGINT):
+            raise KeyboardInterrupt  # Ctrl-C reached the player (same process group)
         if player_proc.returncode != 0:
             raise DemoError(f"bag_player failed with status {player_proc.returncode}: "
                             f"{_tail(player_log)}")

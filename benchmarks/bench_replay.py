@@ -1,0 +1,179 @@
+"""Offline replay throughput and memory: ``cable-buoy replay`` on a 24 h, 1 Hz record.
+
+    python benchmarks/bench_replay.py [--hours 24] [--models taut variable_tension]
+                                      [--limit N] [--profile] [--json FILE]
+
+For each frequency model it writes a synthetic record (make-sample-bag, mcap),
+replays it into an output bag (the full node output, as the CLI does) and
+reports messages/s, wall time, and the peak memory of the replay (tracemalloc
+peak of Python allocations during the run, and the process's ru_maxrss
+increase).  A second pass with no output bag (computation only) separates the
+cost of writing.  ``--profile`` prints where the time goes per message:
+reading+deserializing, the Monitor (``analyze()``), building the output
+messages (messages.py), serializing and writing.
+
+Every input message is processed: currents within the node's 5 mm/s deadband
+produce no output, exactly as in the node, and the counts are reported.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import json
+import pstats
+import resource
+import sys
+import tempfile
+import time
+import tracemalloc
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from cable_buoy_ros.replay import config_from_params_file, replay_bag  # noqa: E402
+from cable_buoy_ros.sample_bag import write_sample_bag  # noqa: E402
+from cable_buoy_ros.sample_record import SampleRecordConfig  # noqa: E402
+
+GOAL_TAUT = 20_000.0  # messages/s
+
+
+def _maxrss_kib() -> int:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+
+
+def _limited_bag(src: Path, dst: Path, limit: int) -> Path:
+    """The first ``limit`` messages of ``src`` (for slow models)."""
+    from cable_buoy_ros.bag_io import BagReader, BagWriter
+    with BagReader(src) as reader, BagWriter(dst, "mcap", compress=True) as writer:
+        for topic, msgtype in reader.topics.items():
+            writer.add_topic(topic, msgtype, reader.offered_qos(topic))
+        for k, msg in enumerate(reader.messages(check_count=False)):
+            if k >= limit:
+                break
+            writer.write(msg.topic, msg.timestamp, msg.data)
+    return dst
+
+
+def run(model: str, bag: Path, workdir: Path, profile: bool, compute_only: bool = False,
+        trace: int = 0) -> dict:
+    config = config_from_params_file(REPO / "config" / "table1.yaml")
+    config.parameters["modes.model"] = model
+    out = {}
+    passes = [("with_output_bag", workdir / f"out_{model}")]
+    if compute_only:
+        passes.append(("compute_only", None))
+    for label, out_bag in passes:
+        rss0 = _maxrss_kib()
+        t0 = time.perf_counter()
+        result = replay_bag(bag, out_bag, config, progress=False, overwrite=True)
+        seconds = time.perf_counter() - t0
+        out[label] = {
+            "messages": result.messages_read,
+            "seconds": round(seconds, 3),
+            "messages_per_s": round(result.messages_read / seconds, 1),
+            "analyses": result.monitor_counts["analyses"],
+            "deadband_skipped": result.monitor_counts["deadband_skipped"],
+            "maxrss_mib": round(_maxrss_kib() / 1024, 1),
+            "maxrss_increase_mib": round((_maxrss_kib() - rss0) / 1024, 1),
+            "output_messages": sum(result.outputs.values()),
+        }
+        if out_bag is not None:
+            size = sum(f.stat().st_size for f in Path(out_bag).iterdir())
+            out[label]["output_bag_mib"] = round(size / 2**20, 1)
+            import shutil
+            shutil.rmtree(out_bag)
+    if trace:
+        # Python allocations of a replay of the first ``trace`` messages (slow: tracemalloc)
+        small = _limited_bag(bag, workdir / f"trace_{model}", trace)
+        tracemalloc.start()
+        replay_bag(small, workdir / f"trace_out_{model}", config, progress=False,
+                   overwrite=True)
+        _, peak = tracemalloc.get_traced_memory()
+        tracemalloc.stop()
+        out["tracemalloc_peak_mib"] = {"messages": trace, "peak_mib": round(peak / 2**20, 2)}
+    if profile:
+        prof = cProfile.Profile()
+        prof.enable()
+        replay_bag(bag, workdir / f"prof_{model}", config, progress=False, overwrite=True)
+        prof.disable()
+        stats = pstats.Stats(prof)
+        n = out["with_output_bag"]["messages"]
+        picks = {  # (file suffix, function) -> cumulative time
+            "read (rosbags)": ("bag_io.py", "messages"),
+            "deserialize (rclpy)": ("bag_io.py", "decode"),
+            "physics.analyze": ("physics/analysis.py", "analyze"),
+            "messages.analysis_outputs": ("messages.py", "analysis_outputs"),
+            "Monitor.status": ("monitor.py", "status"),
+            "messages.diagnostic_array": ("messages.py", "diagnostic_array"),
+            "BagWriter.write": ("bag_io.py", "write"),
+        }
+        breakdown = {}
+        for name, (suffix, func) in picks.items():
+            ct = max((v[3] for (f, _, fn), v in stats.stats.items()
+                      if f.endswith(suffix) and fn == func), default=0.0)
+            breakdown[name] = {"ms_per_message": round(1e3 * ct / n, 3),
+                               "share": round(ct / stats.total_tt, 3)}
+        out["profile_ms_per_message"] = breakdown
+        out["profile_total_s"] = round(stats.total_tt, 2)
+    return out
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--hours", type=float, default=24.0)
+    parser.add_argument("--models", nargs="+", default=["taut", "variable_tension"])
+    parser.add_argument("--limit", type=int, default=0,
+                        help="replay only the first N messages (0 = all)")
+    parser.add_argument("--profile", action="store_true")
+    parser.add_argument("--compute-only", action="store_true",
+                        help="also time a pass without output bag")
+    parser.add_argument("--tracemalloc", type=int, default=0, metavar="N",
+                        help="also measure Python allocation peak on the first N messages")
+    parser.add_argument("--json", help="write the results here")
+    args = parser.parse_args(argv)
+    with tempfile.TemporaryDirectory(prefix="bench_replay_") as tmp:
+        workdir = Path(tmp)
+        bag = workdir / "record"
+        t0 = time.perf_counter()
+        info = write_sample_bag(bag, SampleRecordConfig(hours=args.hours), storage="mcap")
+        generation = time.perf_counter() - t0
+        if args.limit:
+            bag = _limited_bag(bag, workdir / "record_limited", args.limit)
+        results = {"hours": args.hours, "limit": args.limit or None,
+                   "record_messages": sum(info["counts"].values()),
+                   "generation_s": round(generation, 2), "models": {}}
+        print(f"record: {args.hours:g} h at 1 Hz, {results['record_messages']} messages, "
+              f"generated in {generation:.1f} s" + (f"; replaying the first {args.limit}"
+                                                    if args.limit else ""))
+        for model in args.models:
+            r = run(model, bag, workdir, args.profile, args.compute_only, args.tracemalloc)
+            results["models"][model] = r
+            w = r["with_output_bag"]
+            print(f"{model:17s} {w['messages_per_s']:9.0f} msg/s with output bag "
+                  f"({w['seconds']:.1f} s, {w['output_bag_mib']} MiB out); analyses "
+                  f"{w['analyses']}, deadband {w['deadband_skipped']}; maxrss "
+                  f"{w['maxrss_mib']} MiB (+{w['maxrss_increase_mib']} MiB during the run)")
+            if "compute_only" in r:
+                print(f"{'':17s} {r['compute_only']['messages_per_s']:9.0f} msg/s compute only")
+            if "tracemalloc_peak_mib" in r:
+                t = r["tracemalloc_peak_mib"]
+                print(f"{'':17s} tracemalloc peak {t['peak_mib']} MiB over {t['messages']} "
+                      "messages")
+            if "profile_ms_per_message" in r:
+                for name, v in r["profile_ms_per_message"].items():
+                    print(f"    {name:28s} {v['ms_per_message']:7.3f} ms/msg "
+                          f"({100 * v['share']:4.1f} % of profiled time)")
+        taut = results["models"].get("taut")
+        if taut:
+            rate = taut["with_output_bag"]["messages_per_s"]
+            verdict = "meets" if rate >= GOAL_TAUT else "misses"
+            print(f"taut: {rate:.0f} msg/s {verdict} the {GOAL_TAUT:.0f} msg/s goal")
+        if args.json:
+            Path(args.json).write_text(json.dumps(results, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -91,8 +91,13 @@ def test_variable_tension_matches_fe(speed, references):
         f"FE {fe_in[np.argmax(in_error)]!r} (relative {in_error.max():.2e})")
 
 
-def test_in_plane_error_comes_from_the_equilibrium_grid(references):
-    """Diagnosis: the same exact P, K, theta sampled on finer grids converge as h^2 to the FE."""
+def test_in_plane_error_does_not_come_from_the_equilibrium_grid(references):
+    """The same exact P, K, theta sampled on 32/64/128 intervals all match the FE.
+
+    (With linear interpolation of K and a trapezoidal curvature integral the
+    error was second order in the grid spacing, 2.3e-4 at 32 intervals; the
+    profiles are now cubic Hermite with the exact slopes of eqs 15-16.)
+    """
     ref, fe_in, _ = references[2.0]
     errors = []
     for intervals in (32, 64, 128):
@@ -104,7 +109,7 @@ def test_in_plane_error_comes_from_the_equilibrium_grid(references):
         errors.append(np.max(np.abs(in_plane / fe_in - 1)))
     print("\nV = 2 in-plane max error with exact data on 32/64/128 intervals:",
           ", ".join(f"{e:.2e}" for e in errors))
-    assert errors[0] / errors[1] > 3 and errors[1] / errors[2] > 3     # second order in h
+    assert max(errors) < 1e-6
 
 
 # ----------------------------------------------------------- (c) basis convergence

@@ -188,20 +188,34 @@ def solve_equilibrium(system: SystemParameters, speed, steps: int = DEFAULT_STEP
 
 def _with_shape(system, speed, arc_length, tension, angle, drag_per_length, buoy_drag):
     """Complete an Equilibrium with curvature (eq 16) and the stretched shape."""
-    sin_angle = np.sin(angle)
+    sin_angle, cos_angle = np.sin(angle), np.cos(angle)
     drag = np.asarray(drag_per_length)[..., None] if np.ndim(drag_per_length) else drag_per_length
-    curvature = (system.cable_wet_weight_per_length * np.cos(angle)
-                 + drag * sin_angle**2) / tension
-    stretch = 1.0 + tension / system.cable.axial_stiffness
-    horizontal = cumulative_trapezoid(stretch * np.cos(angle), arc_length)
-    vertical = cumulative_trapezoid(stretch * sin_angle, arc_length)
+    weight = system.cable_wet_weight_per_length
+    curvature = (weight * cos_angle + drag * sin_angle**2) / tension
+    stiffness = system.cable.axial_stiffness
+    stretch = 1.0 + tension / stiffness
+    # d/dS of the integrands from dP/dS = m_e g sin(theta), dtheta/dS = K (eqs 15-16)
+    stretch_slope = weight * sin_angle / stiffness
+    horizontal = cumulative_integral(stretch * cos_angle, arc_length,
+                                     stretch_slope * cos_angle - stretch * sin_angle * curvature)
+    vertical = cumulative_integral(stretch * sin_angle, arc_length,
+                                   stretch_slope * sin_angle + stretch * cos_angle * curvature)
     return Equilibrium(speed, arc_length, tension, angle, curvature, horizontal, vertical,
                        buoy_drag)
 
 
-def cumulative_trapezoid(values: np.ndarray, arc_length: np.ndarray) -> np.ndarray:
-    """int_0^S values dS' on the grid (last axis), starting at 0."""
-    increments = 0.5 * (values[..., 1:] + values[..., :-1]) * np.diff(arc_length)
+def cumulative_integral(values: np.ndarray, arc_length: np.ndarray,
+                        slopes: np.ndarray | None = None) -> np.ndarray:
+    """int_0^S values dS' on the grid (last axis), starting at 0.
+
+    The trapezoid rule, with the end correction ``h^2/12 (f'_a - f'_b)`` of
+    each interval when the derivatives ``slopes`` are known, which makes it
+    fourth-order accurate (Euler-Maclaurin; exact for cubics).
+    """
+    step = np.diff(arc_length)
+    increments = 0.5 * (values[..., 1:] + values[..., :-1]) * step
+    if slopes is not None:
+        increments = increments + step**2 / 12.0 * (slopes[..., :-1] - slopes[..., 1:])
     return np.concatenate([np.zeros(values.shape[:-1] + (1,)), np.cumsum(increments, -1)], -1)
 
 

@@ -35,7 +35,7 @@ import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 from scipy.linalg import eigh
 
-from .equilibrium import Equilibrium, cumulative_trapezoid
+from .equilibrium import Equilibrium, cumulative_integral
 from .modes import out_of_plane_eigenvalues
 from .parameters import SystemParameters
 from .roots import bracketed_newton
@@ -45,7 +45,7 @@ __all__ = ["variable_tension_eigenvalues", "default_basis_size"]
 
 def default_basis_size(mode_count: int) -> int:
     """Ritz basis size for ``mode_count`` converged modes (see the mesh-convergence test)."""
-    return int(math.ceil(1.25 * mode_count)) + 16
+    return int(math.ceil(1.25 * mode_count)) + 32
 
 
 def variable_tension_eigenvalues(system: SystemParameters, equilibrium: Equilibrium,
@@ -80,10 +80,7 @@ def variable_tension_eigenvalues(system: SystemParameters, equilibrium: Equilibr
     # Products of basis slopes oscillate up to 2 eta_max over the cable.
     xi, weights = _gauss_legendre(32 * (int(basis_eta[-1]) // 32 + 2))
     arc_length = xi * length
-    tension = CubicHermiteSpline(
-        equilibrium.arc_length, equilibrium.tension,
-        system.cable_wet_weight_per_length * np.sin(equilibrium.angle))(arc_length)
-    curvature = np.interp(arc_length, equilibrium.arc_length, equilibrium.curvature)
+    tension, curvature, load_above = _profiles(system, equilibrium, arc_length)
 
     # Basis phi_j(xi) = sin(eta_j xi); generalised mass per mode (diagonal by orthogonality).
     phase = np.multiply.outer(xi, basis_eta)
@@ -99,10 +96,10 @@ def variable_tension_eigenvalues(system: SystemParameters, equilibrium: Equilibr
     # Stretching coupling c_j = int K v_j dS of each string mode v_j.
     basis_coupling = (np.sin(phase) * scale).T @ (weights * length * curvature)
     coupling = vectors.T @ basis_coupling
-    curvature_integral = cumulative_trapezoid(equilibrium.curvature, equilibrium.arc_length)
-    load_above = np.interp(arc_length, equilibrium.arc_length,
-                           curvature_integral[-1] - curvature_integral)   # int_S^L K dS'
-
+    # Modes beyond the basis enter with their static share: the static compliance
+    # int (int_S^L K)^2 / P dS is sum_j c_j^2 / omega_j^2 over all modes.  (Their next term,
+    # omega^2 sum c_j^2 / omega_j^4 from the static deflection's mass norm, is not used: the
+    # Ritz vectors' share of that norm converges only linearly and spoils the result.)
     static = np.sum(weights * length * load_above**2 / tension)
     residual = static - np.sum(coupling**2 / omega_squared)
     axial_compliance = length / system.cable.axial_stiffness
@@ -156,6 +153,25 @@ def _secular_roots(poles, pole_weights, constant, count, axial_u):
                      np.where(lower >= axial_u, from_lower, axial_u))
     guess = np.where(np.isfinite(guess), guess, 0.5 * (lower + upper))
     return bracketed_newton(function, lower, upper, -1.0, guess=guess)
+
+
+def _profiles(system, equilibrium, arc_length):
+    """P, K and ``int_S^L K dS'`` at ``arc_length``, fourth-order accurate.
+
+    Cubic Hermite interpolation of the equilibrium grid with the slopes of
+    eqs (15)-(16), P' = m_e g sin(theta) and K' = 2 K sin(theta) (q cos(theta)
+    - m_e g) / P, and the exact integral of that cubic.
+    """
+    weight = system.cable_wet_weight_per_length
+    drag = system.cable_drag_per_length(float(equilibrium.speed))
+    grid, tension, angle, curvature = (equilibrium.arc_length, equilibrium.tension,
+                                       equilibrium.angle, equilibrium.curvature)
+    sin_angle = np.sin(angle)
+    curvature_slope = 2.0 * curvature * sin_angle * (drag * np.cos(angle) - weight) / tension
+    integral = cumulative_integral(curvature, grid, curvature_slope)
+    return (CubicHermiteSpline(grid, tension, weight * sin_angle)(arc_length),
+            CubicHermiteSpline(grid, curvature, curvature_slope)(arc_length),
+            CubicHermiteSpline(grid, integral[-1] - integral, -curvature)(arc_length))
 
 
 @lru_cache(maxsize=16)

@@ -10,7 +10,8 @@ clock.  No rosbag2 installation is needed.
 Timing: message ``k`` goes out at wall time ``t0 + (stamp_k - stamp_0) / rate``;
 ``/clock`` is set to ``stamp_k`` just before it and advanced at ``--clock-hz``
 (wall) in between; before the first message it is held at the bag's start time
-for ``--clock-lead`` seconds (default 0.25) so subscribers' clocks are set.  A player that falls behind publishes at once, so no
+for ``--clock-lead`` seconds (default 0.25) so subscribers' clocks are set.
+A player that falls behind publishes at once, so no
 message is ever dropped or reordered.
 
 QoS: each topic is offered with the profile the bag recorded for it; topics
@@ -19,7 +20,7 @@ without one get what the node expects -- sensor data (best effort) for
 latched parameter subscription matches), reliable otherwise.
 
 Exits 0 when the bag ends (``--loop`` restarts it), 2 with a one-line message
-if the bag cannot be read, and 130 after a clean shutdown on Ctrl-C.
+if the bag cannot be read, and 130 after a clean shutdown on Ctrl-C or SIGTERM.
 """
 
 from __future__ import annotations
@@ -315,6 +316,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     except KeyboardInterrupt:
         return 130
+    except Exception:
+        if not rclpy.ok():  # SIGTERM: rclpy shut the context down under us
+            return 130
+        raise
     finally:
         # a second Ctrl-C (or a supervisor's SIGINT after the terminal's) must not
         # interrupt the cleanup

@@ -30,7 +30,7 @@ import time
 from pathlib import Path
 from typing import Callable
 
-from .bag_io import BagError, BagReader
+from .bag_io import BagReader
 from .recorder import INPUT_TOPICS, BagRecorder, monitor_output_topics
 
 __all__ = ["DemoError", "run_demo", "demo_environment", "node_command", "player_command"]

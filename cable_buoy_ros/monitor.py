@@ -276,9 +276,10 @@ def _fmt(value: float, digits: int = 6) -> str:
 
 
 def _describe_assessment(a) -> str:
-    return (f"{a.source} {a.direction.replace('_', '-')} shedding {a.excitation_hz:.4g} Hz "
-            f"vs {a.mode_family.replace('_', '-')} mode {a.nearest_mode} "
-            f"{a.nearest_hz:.4g} Hz (ratio {a.frequency_ratio:.3f}, {a.classification})")
+    return (f"{a.source} {a.direction.replace('_', '-')} shedding f_s {a.shedding_hz:.4g} Hz "
+            f"(excitation {a.excitation_hz:.4g} Hz) vs {a.mode_family.replace('_', '-')} mode "
+            f"{a.nearest_mode} f_n {a.nearest_hz:.4g} Hz (ratio {a.frequency_ratio:.3f}, "
+            f"reduced velocity {a.reduced_velocity:.3g}, {a.classification})")
 
 
 class Monitor:

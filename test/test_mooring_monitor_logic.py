@@ -367,6 +367,11 @@ def test_viv_warning_with_physics():
     assert update.viv.event == "raised"
     status = monitor.status(stamp * S)
     assert status.level == Level.WARN and "buoy" in status.message and "lock_in" in status.message
+    trigger = update.viv.triggers[0]        # the issue: source, direction, mode, f_s, f_n, V_r
+    for text in (trigger.direction.replace("_", "-"), f"mode {trigger.nearest_mode}",
+                 f"f_s {trigger.shedding_hz:.4g} Hz", f"f_n {trigger.nearest_hz:.4g} Hz",
+                 f"reduced velocity {trigger.reduced_velocity:.3g}"):
+        assert text in status.message
     for i, speed in enumerate(quiet_speeds[1:DEFAULT_VIV_CLEAR_AFTER + 1], start=1):
         stamp += 1
         update = monitor.update_current(speed, 0.0, stamp * S)

@@ -146,14 +146,17 @@ class BagPlayer:
         return list(self._publishers)
 
     def wait_for_subscribers(self, timeout: float = 10.0,
-                             topics: Iterable[str] | None = None, count: int = 1) -> bool:
+                             topics: Iterable[str] | None = None, count: int = 1,
+                             clock_count: int = 0) -> bool:
         """Wait until every played topic (or the given ones) has ``count`` matched
-        subscriptions; False after ``timeout`` seconds."""
+        subscriptions and ``/clock`` has ``clock_count``; False after ``timeout`` s."""
         names = [t if t.startswith("/") else "/" + t for t in (topics or self._publishers)]
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline and not self._stop:
-            if all(self._publishers[t].get_subscription_count() >= count for t in names
-                   if t in self._publishers):
+            clock_ok = self._clock_pub is None or \
+                self._clock_pub.get_subscription_count() >= clock_count
+            if clock_ok and all(self._publishers[t].get_subscription_count() >= count
+                                for t in names if t in self._publishers):
                 return True
             self._sleep(0.02)
         return False
@@ -269,6 +272,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="wait up to TIMEOUT s until every played topic has a subscriber")
     p.add_argument("--min-subscribers", type=int, default=1, metavar="N",
                    help="with --wait-for-subscribers: subscriptions each topic needs (default 1)")
+    p.add_argument("--min-clock-subscribers", type=int, default=1, metavar="N",
+                   help="with --wait-for-subscribers: subscriptions /clock needs (default 1; "
+                        "count every use_sim_time node that must not miss the start)")
     p.add_argument("--linger", type=float, default=0.5,
                    help="wall seconds to stay up after the last message (default 0.5) so "
                         "reliable subscribers receive everything")
@@ -298,7 +304,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                            topics=args.topics, progress=args.progress,
                            clock_lead=args.clock_lead)
         if args.wait_for_subscribers > 0 and not player.wait_for_subscribers(
-                args.wait_for_subscribers, count=max(1, args.min_subscribers)):
+                args.wait_for_subscribers, count=max(1, args.min_subscribers),
+                clock_count=max(0, args.min_clock_subscribers)):
             node.get_logger().warning(
                 f"not every topic had a subscriber after {args.wait_for_subscribers:g} s; "
                 "playing anyway")

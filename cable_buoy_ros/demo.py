@@ -60,9 +60,11 @@ def node_command(params: str | os.PathLike, *ros_args: str) -> list[str]:
 
 
 def player_command(bag: str | os.PathLike, rate: float, *, subscribers: int = 1,
-                   wait: float = 30.0, progress: bool = False) -> list[str]:
+                   clock_subscribers: int = 2, wait: float = 30.0,
+                   progress: bool = False) -> list[str]:
     return [sys.executable, "-m", "cable_buoy_ros.bag_player", str(bag), "--rate", repr(rate),
             "--wait-for-subscribers", repr(wait), "--min-subscribers", str(subscribers),
+            "--min-clock-subscribers", str(clock_subscribers),
             "--linger", "1.0", "--progress" if progress else "--no-progress"]
 
 
@@ -156,7 +158,8 @@ def run_demo(*, bag: str | os.PathLike | None = None, params: str | os.PathLike 
         show = sys.stderr.isatty()
         handle = player_log.open("wb")
         handles.append(handle)
-        # the node subscribes to both inputs, our recorder to /buoy_parameters as well
+        # the node subscribes to both inputs, our recorder to /buoy_parameters as well;
+        # both run on /clock and must see it from the start
         player_proc = subprocess.Popen(
             player_command(bag, rate, subscribers=1, wait=startup_timeout, progress=show),
             env=env, stdin=subprocess.DEVNULL, stdout=handle,

@@ -62,8 +62,10 @@ def test_live_node_fed_by_bag_player_matches_offline_replay(storage, tmp_path, r
     recorder = BagRecorder(recorder_node, live_bag, monitor_output_topics(), storage=storage)
     try:
         ros.spin_until(recorder.matched, 20.0, "recorder matched to the node's outputs")
+        # the node and our recorder run on /clock: both must see it before the first message
         player = _player(bag, ros_domain, tmp_path, "--rate", str(RATE),
-                         "--wait-for-subscribers", "20", "--linger", "0.5")
+                         "--wait-for-subscribers", "20", "--min-clock-subscribers", "2",
+                         "--linger", "0.5")
         try:
             ros.spin_until(lambda: player.poll() is not None, 60.0, "bag_player to finish")
         finally:

@@ -63,6 +63,21 @@ if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
 PARAMS_FILE = REPO / "config" / "table1.yaml"
+
+
+def table1(**changes):
+    """SystemParameters and AnalysisSettings of config/table1.yaml with dotted-name changes."""
+    from cable_buoy_ros.cli import load_model
+    from cable_buoy_ros.physics import settings_from_mapping, system_from_mapping
+    system, settings = load_model(PARAMS_FILE)
+    return system_from_mapping(changes, system), settings_from_mapping(changes, settings)
+
+
+def volume_for_weight_ratio(ratio: float, system=None) -> float:
+    """Buoy volume giving R_w = ratio (eq 21 solved for V_B), default the Table 1 system."""
+    s = system or table1()[0]
+    return (ratio * s.cable_wet_weight_per_length * s.cable.length + s.buoy.mass * s.gravity) \
+        / (s.water_density * s.gravity)
 NODE_NAME = "mooring_monitor"
 DOMAIN_LIMIT = 230
 STARTUP_TIMEOUT = 30.0

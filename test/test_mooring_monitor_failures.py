@@ -12,25 +12,13 @@ import math
 import numpy as np
 
 from cable_buoy_ros.monitor import DEFAULT_VIV_CLEAR_AFTER, DEFAULT_VIV_MARGIN
-from cable_buoy_ros.params_file import load_params_file
-from cable_buoy_ros.physics import PARAMETER_SPECS, InfeasibleSystemError, analyze, \
-    settings_from_mapping, system_from_mapping
-from conftest import PARAMS_FILE, level_of, values_of
+from cable_buoy_ros.physics import InfeasibleSystemError, analyze
+from conftest import level_of, table1, values_of, volume_for_weight_ratio
 
 S = 1_000_000_000
 OK, WARN, ERROR, STALE = 0, 1, 2, 3
 
 
-def table1(**changes):
-    mapping = {k: v for k, v in load_params_file(PARAMS_FILE).items() if k in PARAMETER_SPECS}
-    mapping.update(changes)
-    return system_from_mapping(mapping), settings_from_mapping(mapping)
-
-
-def volume_for_weight_ratio(ratio: float) -> float:
-    s, _ = table1()
-    return (ratio * s.cable_wet_weight_per_length * s.cable.length + s.buoy.mass * s.gravity) \
-        / (s.water_density * s.gravity)
 
 
 def test_invalid_currents_are_rejected_and_outputs_kept(ros, monitor_io, launch_node):

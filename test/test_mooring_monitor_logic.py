@@ -25,16 +25,11 @@ from cable_buoy_ros.monitor import (
     VivHysteresis,
 )
 from cable_buoy_ros.physics import AnalysisSettings, SystemParameters, analyze
-from conftest import REPO
+from conftest import REPO, volume_for_weight_ratio
 
 S = 1_000_000_000
 
 
-def _volume_for_weight_ratio(ratio: float, system: SystemParameters | None = None) -> float:
-    """Buoy volume giving R_w = ratio (eq 21 solved for V_B)."""
-    s = system or SystemParameters()
-    cable_weight = s.cable_wet_weight_per_length * s.cable.length
-    return (ratio * cable_weight + s.buoy.mass * s.gravity) / (s.water_density * s.gravity)
 
 
 # ---------------------------------------------------------------- currents
@@ -132,7 +127,7 @@ def test_parameter_update_is_rejected_whole(mapping, reason):
 
 def test_statically_infeasible_update_is_rejected():
     monitor = Monitor()
-    volume = _volume_for_weight_ratio(0.9)
+    volume = volume_for_weight_ratio(0.9)
     assert SystemParameters(buoy=physics.BuoyParameters(volume=volume)).weight_ratio == \
         pytest.approx(0.9)
     result = monitor.update_parameters({"buoy.volume": volume})
@@ -171,7 +166,7 @@ def test_parse_failure_is_recorded_until_the_next_accepted_update():
 
 def test_current_dependent_infeasibility_keeps_the_last_good_analysis():
     # a weak buoy (R_w = 1.3): a strong current lays the cable on the seabed
-    volume = _volume_for_weight_ratio(1.3)
+    volume = volume_for_weight_ratio(1.3)
     system = physics.system_from_mapping({"buoy.volume": volume})
     speeds = np.arange(0.05, 10.0, 0.05)
     infeasible = None
@@ -191,7 +186,7 @@ def test_current_dependent_infeasibility_keeps_the_last_good_analysis():
     status = monitor.status(2 * S)
     assert status.level == Level.ERROR and "infeasible" in status.message
     # a bigger buoy makes the same current feasible: the parameter update re-analyses it
-    result = monitor.update_parameters({"buoy.volume": _volume_for_weight_ratio(5.0)})
+    result = monitor.update_parameters({"buoy.volume": volume_for_weight_ratio(5.0)})
     assert result.accepted and result.update.ok
     assert monitor.status(2 * S).level < Level.ERROR
 
@@ -214,7 +209,7 @@ def test_invalid_initial_configuration_raises():
     with pytest.raises(physics.ParameterError):
         Monitor({"cable.length": 0.0})
     with pytest.raises(physics.InfeasibleSystemError):
-        Monitor({"buoy.volume": _volume_for_weight_ratio(0.5)})
+        Monitor({"buoy.volume": volume_for_weight_ratio(0.5)})
 
 
 # ---------------------------------------------------------------- staleness

@@ -13,26 +13,14 @@ import numpy as np
 import pytest
 
 from cable_buoy_ros.messages import MAX_YAML_BYTES
-from cable_buoy_ros.params_file import load_params_file
-from cable_buoy_ros.physics import PARAMETER_SPECS, BuoyParameters, SystemParameters, \
-    analyze, settings_from_mapping, system_from_mapping
-from conftest import PARAMS_FILE, level_of, parameter_value, values_of
+from cable_buoy_ros.physics import PARAMETER_SPECS, BuoyParameters, SystemParameters, analyze
+from conftest import (level_of, parameter_value, table1, values_of,
+                      volume_for_weight_ratio)
 
 S = 1_000_000_000
 ERROR = 2
 
 
-def table1(**changes):
-    mapping = {k: v for k, v in load_params_file(PARAMS_FILE).items() if k in PARAMETER_SPECS}
-    mapping.update(changes)
-    return system_from_mapping(mapping), settings_from_mapping(mapping)
-
-
-def volume_for_weight_ratio(ratio: float) -> float:
-    """Buoy volume giving R_w = ratio with the Table 1 cable and buoy mass (eq 21)."""
-    s, _ = table1()
-    return (ratio * s.cable_wet_weight_per_length * s.cable.length + s.buoy.mass * s.gravity) \
-        / (s.water_density * s.gravity)
 
 
 def assert_outputs_equal(outputs, east, north, **changes):

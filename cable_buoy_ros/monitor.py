@@ -67,7 +67,9 @@ with a debounce, counted in analyses (not time, so offline replay matches):
   (source, direction) pair still has its nearest mode inside the lock-in band
   widened by ``margin`` (default 25 %): ``|f_nearest - f_e| <= band * (1 +
   margin) * f_e``, the physics core's band test (``|f_n - f_e| <= band * f_e``)
-  with the wider half-width — the hysteresis band of the trigger.
+  with the wider half-width — the hysteresis band of the trigger — and that
+  pair is not ``multi_mode`` (unless ``warn_multi_mode``): a cable pair that
+  moved on to its dense high modes always has one mode near the excitation.
 * **clear** after ``clear_after`` (default 3) consecutive analyses that do not
   hold it.  A hold resets the count; a raise while active adds its pairs.
 
@@ -252,8 +254,11 @@ class VivHysteresis:
             self.quiet_count = 0
             self.triggers = raising
         elif self.active:
+            # A pair now exciting several modes holds only if multi-mode warns: the dense
+            # cable modes always have one within the widened band, which would hold forever.
             holding = tuple(a for a in assessments
                             if (a.source, a.direction) in self.keys and a.excitation_hz > 0.0
+                            and (warn_multi_mode or a.classification != "multi_mode")
                             and abs(a.nearest_hz - a.excitation_hz) <= wide * a.excitation_hz)
             if holding:
                 self.quiet_count = 0

@@ -317,6 +317,19 @@ def test_noisy_current_does_not_flicker():
     assert last_warn
 
 
+def test_a_pair_gone_multi_mode_does_not_hold_the_warning():
+    """The cable raises on an isolated mode, then sheds into its dense high modes: those
+    always have a mode near the excitation, but multi-mode must not keep the warning."""
+    viv = VivHysteresis(margin=0.25, clear_after=2)
+    viv.step([_shed("lock_in", source="cable")], BAND)
+    dense = [_shed("multi_mode", 1.0, 1.01, source="cable")]
+    assert viv.step(dense, BAND).quiet_count == 1
+    step = viv.step(dense, BAND)
+    assert not step.active and step.event == "cleared"
+    viv.step([_shed("lock_in", source="cable")], BAND)
+    assert viv.step(dense, BAND, warn_multi_mode=True).active   # unless multi-mode warns
+
+
 def test_multi_mode_raises_only_when_enabled():
     assert not VivHysteresis().step([_shed("multi_mode")], BAND).active
     assert VivHysteresis().step([_shed("multi_mode")], BAND, warn_multi_mode=True).active

@@ -7,7 +7,7 @@ which is out of the equilibrium plane (the binormal), and the in-line
 direction at ``2 f_s``, in the plane.  Sources:
 
 * the cable, with the normal velocity ``U_n = V sin(theta)`` averaged over
-  the arc length (Simpson's rule) and the cable diameter;
+  the arc length and the cable diameter;
 * the buoy, with the current speed and the buoy diameter.
 
 A mode is in the band of an excitation when ``|f_n - f_e| <= band * f_e``.
@@ -22,9 +22,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import simpson
 
-from .equilibrium import Equilibrium
+from .equilibrium import Equilibrium, cumulative_integral
 from .parameters import AnalysisSettings, SystemParameters
 
 __all__ = [
@@ -76,9 +75,10 @@ def shedding_excitations(system: SystemParameters, equilibrium: Equilibrium,
                          settings: AnalysisSettings):
     """``(source, diameter, flow_speed, shedding_hz)`` for the cable and the buoy."""
     speed = float(equilibrium.speed)
-    length = equilibrium.arc_length[-1]
-    normal_speed = speed * float(simpson(np.sin(equilibrium.angle), x=equilibrium.arc_length)) \
-        / length
+    angle = equilibrium.angle
+    normal_speed = speed * float(cumulative_integral(
+        np.sin(angle), equilibrium.arc_length, np.cos(angle) * equilibrium.curvature)[-1]) \
+        / equilibrium.arc_length[-1]
     return (
         ("cable", system.cable.diameter, normal_speed,
          settings.strouhal_cable * normal_speed / system.cable.diameter),

@@ -26,20 +26,19 @@ Outputs (all built from one :class:`~cable_buoy_ros.physics.Analysis`):
 Every stamped output carries the stamp of the input current its analysis is
 for (``stamp_ns`` arguments); the node stamps diagnostics with its clock.
 
-Inputs: :func:`current_from_twist` (TwistStamped -> east, north, stamp) and
-:func:`parameters_from_yaml` (String YAML -> flat mapping, size-limited,
-safe loader, must be a mapping of str -> scalar).
+Input: :func:`current_from_twist` (TwistStamped -> east, north, stamp); the
+``buoy_parameters`` YAML is parsed by
+:func:`cable_buoy_ros.params_file.parameters_from_yaml` (through
+:meth:`cable_buoy_ros.monitor.Monitor.update_parameters_message`).
 """
 
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import yaml
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
@@ -50,13 +49,11 @@ from visualization_msgs.msg import Marker, MarkerArray
 __all__ = [
     "EQUILIBRIUM_FIELDS",
     "EQUILIBRIUM_LABEL",
-    "MAX_YAML_BYTES",
     "MessageError",
     "Outputs",
     "stamp_to_ns",
     "ns_to_stamp",
     "current_from_twist",
-    "parameters_from_yaml",
     "frequencies_message",
     "equilibrium_values",
     "equilibrium_message",
@@ -99,29 +96,7 @@ EQUILIBRIUM_FIELDS: tuple[str, ...] = (
 
 EQUILIBRIUM_LABEL = ",".join(EQUILIBRIUM_FIELDS)
 
-MAX_YAML_BYTES = 16384
-"""Largest ``buoy_parameters`` message accepted (UTF-8 bytes)."""
-
 _NS = 1_000_000_000
-
-
-class _Loader(yaml.SafeLoader):
-    """SafeLoader that reads ``3.1e6`` and ``1e5`` as floats (YAML 1.2 / rcl), not strings."""
-
-
-_Loader.yaml_implicit_resolvers = {
-    first: [(tag, rx) for tag, rx in resolvers if tag != "tag:yaml.org,2002:float"]
-    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
-}
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
-                  |[-+]?(?:[0-9][0-9_]*)[eE][-+]?[0-9]+
-                  |[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+)?
-                  |[-+]?\.(?:inf|Inf|INF)
-                  |\.(?:nan|NaN|NAN))$""", re.X),
-    list("-+0123456789."),
-)
 
 
 class MessageError(ValueError):
@@ -161,45 +136,6 @@ def current_from_twist(msg) -> tuple[float, float, int]:
     Values are passed through unvalidated (NaN included): the monitor decides.
     """
     return float(msg.twist.linear.x), float(msg.twist.linear.y), stamp_to_ns(msg.header.stamp)
-
-
-def _one_line(text: str, limit: int = 200) -> str:
-    text = " ".join(str(text).split())
-    return text if len(text) <= limit else text[:limit - 3] + "..."
-
-
-def parameters_from_yaml(text: str, max_bytes: int = MAX_YAML_BYTES) -> dict[str, Any]:
-    """Parse a ``buoy_parameters`` String: a flat YAML mapping of dotted names -> scalars.
-
-    Raises MessageError (one line) if the text exceeds ``max_bytes``, is not
-    YAML, is not a mapping, has a non-string key, or a value that is not a
-    scalar (bool, int, float, string).  Names and values are validated later
-    by the physics core.
-    """
-    if not isinstance(text, str):
-        raise MessageError(f"parameters message must be text, not {type(text).__name__}")
-    size = len(text.encode("utf-8"))
-    if size > max_bytes:
-        raise MessageError(f"parameters message of {size} bytes exceeds the limit of "
-                           f"{max_bytes} bytes")
-    try:
-        data = yaml.load(text, Loader=_Loader)  # a yaml.SafeLoader: no arbitrary objects
-    except yaml.YAMLError as exc:
-        raise MessageError(f"malformed YAML: {_one_line(exc)}") from None
-    if not isinstance(data, dict):
-        kind = "empty" if data is None else type(data).__name__
-        raise MessageError(f"parameters YAML must be a mapping of names to values, got {kind}")
-    if not data:
-        raise MessageError("parameters YAML mapping is empty")
-    out: dict[str, Any] = {}
-    for key, value in data.items():
-        if not isinstance(key, str):
-            raise MessageError(f"parameter name {key!r} is not a string")
-        if value is None or isinstance(value, (dict, list, tuple, set)) or \
-                not isinstance(value, (bool, int, float, str)):
-            raise MessageError(f"{key} = {_one_line(repr(value), 60)} is not a scalar value")
-        out[key] = value
-    return out
 
 
 # --------------------------------------------------------------- outputs

@@ -87,6 +87,7 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 from cable_buoy_ros import physics
+from cable_buoy_ros.params_file import parameters_from_yaml
 from cable_buoy_ros.physics import (
     MAX_CURRENT_SPEED,
     AnalysisSettings,
@@ -456,6 +457,14 @@ class Monitor:
         if changed and self._current is not None:
             update = self._analyse("parameters", self._current_stamp_ns)
         return ParameterUpdate(True, changed, None, update)
+
+    def update_parameters_message(self, text: str) -> ParameterUpdate:
+        """A ``buoy_parameters`` message: YAML parsed as rcl would, then applied atomically."""
+        try:
+            mapping = parameters_from_yaml(text)
+        except ParameterError as exc:
+            return self.reject_parameters(str(exc))
+        return self.update_parameters(mapping)
 
     def reject_parameters(self, reason: str, source: str = "buoy_parameters") -> ParameterUpdate:
         """Record a rejected parameter input (e.g. YAML that did not parse)."""

@@ -326,12 +326,7 @@ class MooringMonitorNode(Node):
         self._handle_update(update)
 
     def _on_buoy_parameters(self, msg: String) -> None:
-        try:
-            mapping = messages.parameters_from_yaml(msg.data)
-        except messages.MessageError as exc:
-            result = self.monitor.reject_parameters(str(exc))
-        else:
-            result = self.monitor.update_parameters(mapping)
+        result = self.monitor.update_parameters_message(msg.data)
         if not result.accepted:
             self.get_logger().warn(result.error)
         elif result.changed:

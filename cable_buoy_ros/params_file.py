@@ -30,7 +30,9 @@ from typing import Any
 
 import yaml
 
-__all__ = ["ParamsFileError", "load_params_file"]
+from .physics import ParameterError
+
+__all__ = ["ParamsFileError", "load_params_file", "parameters_from_yaml", "MAX_YAML_BYTES"]
 
 PARAMETERS_KEY = "ros__parameters"
 
@@ -69,8 +71,45 @@ _Loader.add_implicit_resolver(
 )
 
 
-def _one_line(text: str) -> str:
-    return " ".join(str(text).split())
+def _one_line(text: str, limit: int = 200) -> str:
+    text = " ".join(str(text).split())
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+MAX_YAML_BYTES = 16384
+"""Largest ``buoy_parameters`` message accepted (UTF-8 bytes)."""
+
+
+def parameters_from_yaml(text: str, max_bytes: int = MAX_YAML_BYTES) -> dict[str, Any]:
+    """Parse a ``buoy_parameters`` message: a flat YAML mapping of dotted names -> scalars.
+
+    Numbers are read as rcl reads them (the loader of the params files).
+    Raises ParameterError (one line) if the text exceeds ``max_bytes``, is not
+    YAML, is not a mapping, has a non-string key, or a value that is not a
+    scalar (bool, int, float, string).  Names and values are validated later
+    by the physics core.
+    """
+    if not isinstance(text, str):
+        raise ParameterError(f"parameters message must be text, not {type(text).__name__}")
+    size = len(text.encode("utf-8"))
+    if size > max_bytes:
+        raise ParameterError(f"parameters message of {size} bytes exceeds the limit of "
+                             f"{max_bytes} bytes")
+    try:
+        data = yaml.load(text, Loader=_Loader)  # noqa: S506 - SafeLoader subclass
+    except yaml.YAMLError as exc:
+        raise ParameterError(f"malformed YAML: {_one_line(exc)}") from None
+    if not isinstance(data, dict):
+        kind = "empty" if data is None else type(data).__name__
+        raise ParameterError(f"parameters YAML must be a mapping of names to values, got {kind}")
+    if not data:
+        raise ParameterError("parameters YAML mapping is empty")
+    for key, value in data.items():
+        if not isinstance(key, str):
+            raise ParameterError(f"parameter name {key!r} is not a string")
+        if not isinstance(value, (int, float, str)):        # bool is an int
+            raise ParameterError(f"{key} = {_one_line(repr(value), 60)} is not a scalar value")
+    return dict(data)
 
 
 def _tokens(name: str) -> list[str]:

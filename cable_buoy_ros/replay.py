@@ -249,12 +249,7 @@ class Replayer:
     def on_parameters(self, msg, now_ns: int) -> None:
         """A std_msgs/String ``buoy_parameters`` message received at ``now_ns``."""
         self._timer(now_ns)
-        try:
-            mapping = messages.parameters_from_yaml(msg.data)
-        except messages.MessageError as exc:
-            result = self.monitor.reject_parameters(str(exc))
-        else:
-            result = self.monitor.update_parameters(mapping)
+        result = self.monitor.update_parameters_message(msg.data)
         if result.accepted and result.changed:
             self._diagnostics(now_ns)  # the node's parameter mirror publishes diagnostics
         self._count("parameters_accepted" if result.accepted else "parameters_rejected")

@@ -24,7 +24,8 @@ from cable_buoy_ros.monitor import (
     Monitor,
     VivHysteresis,
 )
-from cable_buoy_ros.physics import AnalysisSettings, SystemParameters, analyze
+from cable_buoy_ros.params_file import MAX_YAML_BYTES, parameters_from_yaml
+from cable_buoy_ros.physics import AnalysisSettings, ParameterError, SystemParameters, analyze
 from conftest import REPO, volume_for_weight_ratio
 
 S = 1_000_000_000
@@ -399,16 +400,17 @@ def test_viv_warning_with_physics():
     ("buoy.mass: [1", "malformed YAML"),
     ("a: 1\na: *x", "malformed YAML"),
     ("1: 2.0", "not a string"),
-    ("x: " + "9" * messages.MAX_YAML_BYTES, "exceeds the limit"),
+    ("x: " + "9" * MAX_YAML_BYTES, "exceeds the limit"),
     ("!!python/object:os.system {}", "malformed YAML"),
 ])
 def test_parameters_yaml_is_checked(text, reason):
-    with pytest.raises(messages.MessageError, match=reason):
-        messages.parameters_from_yaml(text)
+    with pytest.raises(ParameterError, match=reason):
+        parameters_from_yaml(text)
+    assert not Monitor().update_parameters_message(text).accepted
 
 
 def test_parameters_yaml_reads_floats_like_rcl():
-    mapping = messages.parameters_from_yaml(
+    mapping = parameters_from_yaml(
         "cable.axial_stiffness: 3.1e6\nbuoy.mass: 60\nbuoy.volume: .nan\nmodes.model: taut")
     assert mapping["cable.axial_stiffness"] == 3.1e6
     assert mapping["buoy.mass"] == 60 and isinstance(mapping["buoy.mass"], int)

@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from cable_buoy_ros.messages import MAX_YAML_BYTES
+from cable_buoy_ros.params_file import MAX_YAML_BYTES
 from cable_buoy_ros.physics import PARAMETER_SPECS, BuoyParameters, SystemParameters, analyze
 from conftest import (level_of, parameter_value, table1, values_of,
                       volume_for_weight_ratio)

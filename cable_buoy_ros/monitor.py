@@ -115,6 +115,7 @@ __all__ = [
     "VivWarning",
     "VivHysteresis",
     "Monitor",
+    "validate_frame_id",
 ]
 
 DEFAULT_DEADBAND = 0.005
@@ -139,6 +140,13 @@ OPTION_SPECS: dict[str, ParameterSpec] = {
                       "excitation, not only single-mode lock-in", kind="bool"),
     )
 }
+
+
+def validate_frame_id(value: Any) -> str:
+    """The node's ``frame_id`` parameter: a non-empty name without spaces (ParameterError)."""
+    if not isinstance(value, str) or not value or any(c.isspace() for c in value):
+        raise ParameterError(f"frame_id = {value!r} must be a non-empty name without spaces")
+    return value
 
 
 class Level(enum.IntEnum):
@@ -477,6 +485,21 @@ class Monitor:
         """Return (east, north) as floats or raise ParameterError (physics.check_current)."""
         check_current(east, north)
         return float(east), float(north)
+
+    def receive_current(self, east: float, north: float, stamp_ns: int, received_ns: int
+                        ) -> tuple[Update | None, bool]:
+        """The node's rule for one received current: ``(update, diagnostics_due)``.
+
+        An unstamped current (stamp 0) takes its reception time.  ``update`` is
+        :meth:`update_current`'s; within the deadband (``None``) diagnostics are
+        due only if this current ends a problem (a rejected current, staleness).
+        The node and the offline replay both follow this, so they publish alike.
+        """
+        if stamp_ns == 0:
+            stamp_ns = received_ns
+        had_problem = self.current_error is not None or self.is_stale(received_ns)
+        update = self.update_current(east, north, stamp_ns, received_ns)
+        return update, update is not None or had_problem
 
     def update_current(self, east: float, north: float, stamp_ns: int,
                        received_ns: int | None = None) -> Update | None:

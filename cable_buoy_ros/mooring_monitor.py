@@ -90,7 +90,7 @@ from std_msgs.msg import Float64MultiArray, String
 from visualization_msgs.msg import MarkerArray
 
 from cable_buoy_ros import messages
-from cable_buoy_ros.monitor import OPTION_SPECS, Monitor
+from cable_buoy_ros.monitor import OPTION_SPECS, Monitor, validate_frame_id
 from cable_buoy_ros.physics import PARAMETER_SPECS, InfeasibleSystemError, ParameterError
 
 __all__ = ["NODE_NAME", "DIAGNOSTIC_NAME", "CURRENT_QOS", "PARAMETERS_QOS", "LATCHED_QOS",
@@ -163,13 +163,6 @@ def _descriptor(spec) -> tuple[object, ParameterDescriptor]:
     raise ValueError(f"unsupported parameter kind {spec.kind!r} of {spec.name}")
 
 
-def _validate_frame_id(value) -> str:
-    if not isinstance(value, str) or not value or value != value.strip() or \
-            any(c.isspace() for c in value):
-        raise ParameterError(f"frame_id = {value!r} must be a non-empty name without spaces")
-    return value
-
-
 class MooringMonitorNode(Node):
     """The ``mooring_monitor`` node (see the module docstring)."""
 
@@ -184,7 +177,7 @@ class MooringMonitorNode(Node):
         values = {name: self.get_parameter(name).value for name in PARAMETER_SPECS}
         options = {name: self.get_parameter(name).value for name in OPTION_SPECS}
         try:
-            self._frame_id = _validate_frame_id(self.get_parameter("frame_id").value)
+            self._frame_id = validate_frame_id(self.get_parameter("frame_id").value)
             self.monitor = Monitor(values, options, start_ns=self._now_ns())
         except (ParameterError, InfeasibleSystemError) as exc:
             raise ConfigurationError(f"invalid configuration: {exc}") from None
@@ -270,7 +263,7 @@ class MooringMonitorNode(Node):
             for name, value in options.items():
                 OPTION_SPECS[name].validate(value)
             for value in frame:
-                _validate_frame_id(value)
+                validate_frame_id(value)
         except (ParameterError, InfeasibleSystemError) as exc:
             self.get_logger().warn(f"parameter set rejected: {exc}")
             return SetParametersResult(successful=False, reason=str(exc))
@@ -313,17 +306,12 @@ class MooringMonitorNode(Node):
         if msg is None:
             return
         received_ns = self._latest_received_ns
-        east, north, stamp_ns = messages.current_from_twist(msg)
-        if stamp_ns == 0:  # unstamped input: use the reception time
-            stamp_ns = received_ns
-        had_problem = self.monitor.current_error is not None or \
-            self.monitor.is_stale(received_ns)
-        update = self.monitor.update_current(east, north, stamp_ns, received_ns)
-        if update is None:  # within the deadband: nothing to publish
-            if had_problem:
-                self._publish_diagnostics()
-            return
-        self._handle_update(update)
+        update, diagnostics_due = self.monitor.receive_current(
+            *messages.current_from_twist(msg), received_ns)
+        if update is not None:
+            self._handle_update(update)
+        elif diagnostics_due:  # within the deadband, but it ends a problem
+            self._publish_diagnostics()
 
     def _on_buoy_parameters(self, msg: String) -> None:
         result = self.monitor.update_parameters_message(msg.data)

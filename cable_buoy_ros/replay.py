@@ -59,7 +59,7 @@ from typing import Any, Callable
 from . import messages
 from .bag_io import (BagError, BagReader, BagWriter, STORAGE_FORMATS, atomic_path, fq_topic,
                      qos_latched)
-from .monitor import OPTION_SPECS, Monitor
+from .monitor import OPTION_SPECS, Monitor, validate_frame_id
 from .physics import PARAMETER_SPECS, InfeasibleSystemError, ParameterError
 
 __all__ = ["ReplayConfig", "ReplayResult", "Replayer", "replay_bag", "config_from_params_file",
@@ -174,7 +174,7 @@ class Replayer:
         self.emit = emit
         self.row = row
         try:
-            self._check_frame(config.frame_id)
+            validate_frame_id(config.frame_id)
             self.monitor = Monitor(config.parameters, config.options, start_ns=0)
         except (ParameterError, InfeasibleSystemError) as exc:
             raise BagError(f"invalid configuration: {exc}") from None
@@ -183,11 +183,6 @@ class Replayer:
         self.diagnostic_name = _diagnostic_name()
         self._last_input_ns: int | None = None
         self.outcomes: dict[str, int] = {}
-
-    @staticmethod
-    def _check_frame(value) -> None:
-        if not isinstance(value, str) or not value or any(c.isspace() for c in value):
-            raise ParameterError(f"frame_id = {value!r} must be a non-empty name without spaces")
 
     # --------------------------------------------------------------- helpers
     def _count(self, key: str) -> None:
@@ -229,14 +224,10 @@ class Replayer:
         """A TwistStamped received at node time ``now_ns`` (the bag timestamp)."""
         self._timer(now_ns)
         east, north, stamp_ns = messages.current_from_twist(msg)
-        if stamp_ns == 0:
-            stamp_ns = now_ns
-        monitor = self.monitor
-        had_problem = monitor.current_error is not None or monitor.is_stale(now_ns)
-        update = monitor.update_current(east, north, stamp_ns, now_ns)
+        update, diagnostics_due = self.monitor.receive_current(east, north, stamp_ns, now_ns)
         if update is None:
             self._count("deadband")
-            if had_problem:
+            if diagnostics_due:
                 self._diagnostics(now_ns)
         else:
             self._count(update.outcome)

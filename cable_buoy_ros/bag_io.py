@@ -139,12 +139,6 @@ def message_class(msgtype: str) -> type:
     return cls
 
 
-def msgtype_of(msg: Any) -> str:
-    """``pkg/msg/Name`` of a ROS message object."""
-    cls = type(msg)
-    return f"{cls.__module__.split('.')[0]}/msg/{cls.__name__}"
-
-
 def serialize(msg: Any) -> bytes:
     from rclpy.serialization import serialize_message
     return serialize_message(msg)
@@ -562,9 +556,6 @@ class BagWriter:
         self._conns[topic] = self._writer.add_connection(
             topic, msgtype, typestore=_typestore(), serialization_format="cdr",
             offered_qos_profiles=profiles)
-
-    def has_topic(self, topic: str) -> bool:
-        return fq_topic(topic) in self._conns
 
     def write(self, topic: str, timestamp: int, msg: Any) -> None:
         """Write a message object or its CDR bytes at ``timestamp`` [ns]."""

@@ -141,10 +141,6 @@ class BagPlayer:
                                                reliability=ReliabilityPolicy.BEST_EFFORT))
             self._clock_msg = Clock()
 
-    @property
-    def played_topics(self) -> list[str]:
-        return list(self._publishers)
-
     def wait_for_subscribers(self, timeout: float = 10.0,
                              topics: Iterable[str] | None = None, count: int = 1,
                              clock_count: int = 0) -> bool:

@@ -405,16 +405,6 @@ class Monitor:
         """Reason the latest current was rejected, or None."""
         return self._current_error
 
-    @property
-    def parameter_error(self) -> str | None:
-        """Reason the latest parameter input was rejected, or None."""
-        return self._parameter_error
-
-    @property
-    def analysis_error(self) -> str | None:
-        """Why the latest analysis failed (infeasible), or None."""
-        return self._analysis_error
-
     def parameter_mapping(self) -> dict:
         """Dotted mapping of the current physics parameters and settings."""
         return to_mapping(self._system, self._settings)

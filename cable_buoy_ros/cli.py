@@ -13,7 +13,7 @@ import sys
 
 from . import bag_cli
 from .figures import FIGURES, save_figure, table1_strain
-from .monitor import OPTION_SPECS
+from .monitor import split_node_parameters
 from .params_file import ParamsFileError, load_params_file
 from .physics import (MODELS, AnalysisSettings, InfeasibleSystemError, ParameterError,
                       analyze, in_plane_eigenvalues, out_of_plane_eigenvalues,
@@ -32,19 +32,17 @@ class _Parser(argparse.ArgumentParser):
         raise CliError(message)
 
 
-MODEL_NAMESPACES = ("cable.", "buoy.", "water.", "modes.", "viv.", "gravity")
-
-
 def load_model(path):
     """SystemParameters and AnalysisSettings from the node's ROS params file.
 
-    Names in the model's namespaces must be model inputs (a typo such as
-    ``buoy.mas`` is an error); the node's own options (``frame_id``,
-    ``stale_timeout``, ...) are left to the node.
+    The node's own options (``frame_id``, ``stale_timeout``, ...) are left to
+    the node; a name the node would not know (a typo such as ``buoy.mas``)
+    is an error here, where the node would only warn.
     """
-    mapping = {name: value for name, value in load_params_file(path).items()
-               if name.startswith(MODEL_NAMESPACES) and name not in OPTION_SPECS}
-    return system_from_mapping(mapping), settings_from_mapping(mapping)
+    split = split_node_parameters(load_params_file(path))
+    if split.ignored:
+        raise ParameterError(f"unknown parameter(s): {', '.join(split.ignored)}")
+    return system_from_mapping(split.model), settings_from_mapping(split.model)
 
 
 def _analyze(args) -> int:

@@ -116,6 +116,9 @@ __all__ = [
     "VivHysteresis",
     "Monitor",
     "validate_frame_id",
+    "STANDARD_OVERRIDES",
+    "NodeParameters",
+    "split_node_parameters",
 ]
 
 DEFAULT_DEADBAND = 0.005
@@ -140,6 +143,35 @@ OPTION_SPECS: dict[str, ParameterSpec] = {
                       "excitation, not only single-mode lock-in", kind="bool"),
     )
 }
+
+
+STANDARD_OVERRIDES = ("use_sim_time", "qos_overrides.", "start_type_description_service")
+"""Prefixes of parameters rcl accepts for any node (neither kept nor reported as unknown)."""
+
+
+@dataclass(frozen=True)
+class NodeParameters:
+    """A params-file mapping sorted the way the node sorts it."""
+
+    model: dict        # physics PARAMETER_SPECS names
+    options: dict      # OPTION_SPECS names
+    frame_id: str | None
+    ignored: tuple     # anything else: unknown to the node, which warns and ignores it
+
+
+def split_node_parameters(mapping: Mapping[str, Any]) -> NodeParameters:
+    """Sort a flat params mapping into model inputs, monitor options, frame_id and unknowns."""
+    model, options, frame_id, ignored = {}, {}, None, []
+    for name, value in mapping.items():
+        if name in physics.PARAMETER_SPECS:
+            model[name] = value
+        elif name in OPTION_SPECS:
+            options[name] = value
+        elif name == "frame_id":
+            frame_id = value
+        elif not name.startswith(STANDARD_OVERRIDES):
+            ignored.append(name)
+    return NodeParameters(model, options, frame_id, tuple(ignored))
 
 
 def validate_frame_id(value: Any) -> str:

@@ -90,7 +90,7 @@ from std_msgs.msg import Float64MultiArray, String
 from visualization_msgs.msg import MarkerArray
 
 from cable_buoy_ros import messages
-from cable_buoy_ros.monitor import OPTION_SPECS, Monitor, validate_frame_id
+from cable_buoy_ros.monitor import OPTION_SPECS, Monitor, split_node_parameters, validate_frame_id
 from cable_buoy_ros.physics import PARAMETER_SPECS, InfeasibleSystemError, ParameterError
 
 __all__ = ["NODE_NAME", "DIAGNOSTIC_NAME", "CURRENT_QOS", "PARAMETERS_QOS", "LATCHED_QOS",
@@ -119,8 +119,6 @@ LATCHED_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
 _FLOAT_NAMES = frozenset(
     [n for n, s in PARAMETER_SPECS.items() if s.kind == "float"]
     + [n for n, s in OPTION_SPECS.items() if s.kind == "float"])
-# Overrides rcl accepts for any node; everything else that is not declared is a typo.
-_STANDARD_OVERRIDES = ("use_sim_time", "qos_overrides.", "start_type_description_service")
 
 
 class ConfigurationError(Exception):
@@ -218,10 +216,8 @@ class MooringMonitorNode(Node):
             type=ParameterType.PARAMETER_STRING,
             description="Frame of the published geometry: ENU with the anchor at the origin",
             additional_constraints="non-empty, no spaces"), overrides)
-        known = set(PARAMETER_SPECS) | set(OPTION_SPECS) | {"frame_id"}
-        for name in sorted(overrides):
-            if name not in known and not name.startswith(_STANDARD_OVERRIDES):
-                self.get_logger().warn(f"ignoring unknown parameter '{name}'")
+        for name in sorted(split_node_parameters(overrides).ignored):
+            self.get_logger().warn(f"ignoring unknown parameter '{name}'")
 
     def _declare(self, name, default, descriptor, overrides) -> None:
         override = overrides.get(name)

@@ -59,11 +59,11 @@ from typing import Any, Callable
 from . import messages
 from .bag_io import (BagError, BagReader, BagWriter, STORAGE_FORMATS, atomic_path, fq_topic,
                      qos_latched)
-from .monitor import OPTION_SPECS, Monitor, validate_frame_id
-from .physics import PARAMETER_SPECS, InfeasibleSystemError, ParameterError
+from .monitor import Monitor, split_node_parameters, validate_frame_id
+from .physics import InfeasibleSystemError, ParameterError
 
 __all__ = ["ReplayConfig", "ReplayResult", "Replayer", "replay_bag", "config_from_params_file",
-           "output_topics", "CURRENT_TYPE", "PARAMS_TYPE", "CSV_COLUMNS"]
+           "output_topics", "CURRENT_TYPE", "PARAMS_TYPE", "CSV_COLUMNS_BASE"]
 
 CURRENT_TYPE = "geometry_msgs/msg/TwistStamped"
 PARAMS_TYPE = "std_msgs/msg/String"
@@ -113,24 +113,14 @@ class ReplayConfig:
 
 def config_from_params_file(path: str | os.PathLike | None, **overrides) -> ReplayConfig:
     """ReplayConfig from a ROS params file, split the way the node splits it."""
-    parameters: dict = {}
-    options: dict = {}
-    frame_id = "anchor"
-    ignored = []
-    if path is not None:
-        from .params_file import load_params_file
-        for name, value in load_params_file(path).items():
-            if name in PARAMETER_SPECS:
-                parameters[name] = value
-            elif name in OPTION_SPECS:
-                options[name] = value
-            elif name == "frame_id":
-                frame_id = value
-            elif not name.startswith(("use_sim_time", "qos_overrides.",
-                                      "start_type_description_service")):
-                ignored.append(name)
-    return ReplayConfig(parameters=parameters, options=options, frame_id=frame_id,
-                        ignored=tuple(ignored), **overrides)
+    if path is None:
+        return ReplayConfig(**overrides)
+    from .params_file import load_params_file
+    split = split_node_parameters(load_params_file(path))
+    return ReplayConfig(parameters=split.model, options=split.options,
+                        frame_id=ReplayConfig.frame_id if split.frame_id is None
+                        else split.frame_id, ignored=split.ignored,
+                        **overrides)
 
 
 CSV_COLUMNS_BASE = (
@@ -138,7 +128,6 @@ CSV_COLUMNS_BASE = (
     "heading_deg", "analysis_stamp", "tension_buoy", "tension_anchor", "angle_buoy_deg",
     "angle_anchor_deg",
 )
-CSV_COLUMNS = CSV_COLUMNS_BASE  # + in_plane_hz_<k>, out_of_plane_hz_<k>, viv_state, ...
 
 
 @dataclass

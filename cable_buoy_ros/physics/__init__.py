@@ -6,8 +6,7 @@ and a variable-tension model) and a vortex-shedding screen.  Equation
 numbers refer to "Linear vibration characteristics of cable–buoy systems".
 """
 
-from .analysis import (Analysis, Sweep, analyze, check_current, required_frequency,
-                       sweep_currents)
+from .analysis import Analysis, Sweep, analyze, check_current, sweep_currents
 from .equilibrium import (MAX_CURRENT_SPEED, ClosedFormComparison, Equilibrium,
                           closed_form_equilibrium, compare_closed_form, solve_equilibrium)
 from .modes import (ModalParameters, in_plane_characteristic, in_plane_eigenvalues,
@@ -18,10 +17,11 @@ from .parameters import (MODELS, PARAMETER_SPECS, TABLE1_BUOY_VOLUME, AnalysisSe
                          ParameterError, ParameterSpec, SystemParameters,
                          settings_from_mapping, system_from_mapping, to_mapping)
 from .variable_tension import default_basis_size, variable_tension_eigenvalues
-from .viv import CLASSIFICATIONS, SheddingAssessment, screen_vortex_shedding
+from .viv import (CLASSIFICATIONS, SheddingAssessment, SheddingSource, required_frequency,
+                  screen_vortex_shedding, shedding_excitations)
 
 __all__ = [
-    "Analysis", "Sweep", "analyze", "check_current", "required_frequency", "sweep_currents",
+    "Analysis", "Sweep", "analyze", "check_current", "sweep_currents",
     "MAX_CURRENT_SPEED", "ClosedFormComparison", "Equilibrium", "closed_form_equilibrium",
     "compare_closed_form", "solve_equilibrium",
     "ModalParameters", "in_plane_characteristic", "in_plane_eigenvalues", "in_plane_mode_shape",
@@ -31,5 +31,6 @@ __all__ = [
     "CableParameters", "InfeasibleSystemError", "ParameterError", "ParameterSpec",
     "SystemParameters", "settings_from_mapping", "system_from_mapping", "to_mapping",
     "default_basis_size", "variable_tension_eigenvalues",
-    "CLASSIFICATIONS", "SheddingAssessment", "screen_vortex_shedding",
+    "CLASSIFICATIONS", "SheddingAssessment", "SheddingSource", "required_frequency",
+    "screen_vortex_shedding", "shedding_excitations",
 ]

@@ -18,10 +18,10 @@ from .modes import (ModalParameters, in_plane_eigenvalues, modal_parameters,
                     out_of_plane_eigenvalues)
 from .parameters import AnalysisSettings, ParameterError, SystemParameters
 from .variable_tension import variable_tension_eigenvalues
-from .viv import SheddingAssessment, screen_vortex_shedding, shedding_excitations
+from .viv import (SheddingAssessment, required_frequency, screen_vortex_shedding,
+                  shedding_excitations)
 
-__all__ = ["Analysis", "Sweep", "analyze", "check_current", "sweep_currents",
-           "required_frequency"]
+__all__ = ["Analysis", "Sweep", "analyze", "check_current", "sweep_currents"]
 
 
 @dataclass(frozen=True)
@@ -121,13 +121,6 @@ class Analysis:
         }
 
 
-def required_frequency(system: SystemParameters, equilibrium: Equilibrium,
-                       settings: AnalysisSettings) -> float:
-    """Highest frequency the shedding screen needs: (1 + band) x the highest excitation [Hz]."""
-    shedding = max(item[3] for item in shedding_excitations(system, equilibrium, settings))
-    return (1.0 + settings.band) * 2.0 * shedding
-
-
 def check_current(current_east, current_north) -> float:
     """Speed of a current (ENU, m/s), or ParameterError if not finite or above 10 m/s."""
     for name, value in (("current east", current_east), ("current north", current_north)):
@@ -167,7 +160,8 @@ def analyze(system: SystemParameters, current_east: float, current_north: float 
     speed = check_current(current_east, current_north)
     equilibrium = solve_equilibrium(system, speed)
     modal = modal_parameters(system, equilibrium)
-    limit_eta = required_frequency(system, equilibrium, settings) / modal.frequency_scale
+    sources = shedding_excitations(system, equilibrium, settings)
+    limit_eta = required_frequency(sources, settings.band) / modal.frequency_scale
     if settings.model == "taut":
         count = max(settings.mode_count, int(limit_eta / math.pi) + 3)
         out_of_plane = out_of_plane_eigenvalues(modal.mass_ratio, count=count)
@@ -187,8 +181,7 @@ def analyze(system: SystemParameters, current_east: float, current_north: float 
         modal=modal,
         in_plane_hz=in_plane_hz[:settings.mode_count],
         out_of_plane_hz=out_of_plane_hz[:settings.mode_count],
-        shedding=screen_vortex_shedding(system, equilibrium, in_plane_hz, out_of_plane_hz,
-                                        settings))
+        shedding=screen_vortex_shedding(sources, in_plane_hz, out_of_plane_hz, settings.band))
 
 
 @dataclass(frozen=True)

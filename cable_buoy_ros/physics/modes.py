@@ -69,11 +69,6 @@ class ModalParameters:
         """lambda / pi, the abscissa of Fig. 4."""
         return np.sqrt(self.lambda_squared) / math.pi
 
-    @property
-    def axial_eta(self):
-        """eta of the buoy's tangential resonance omega_1, sqrt(1 / (eps z_1))."""
-        return np.sqrt(1.0 / (self.strain * self.mass_ratio))
-
 
 def modal_parameters(system: SystemParameters, equilibrium: Equilibrium) -> ModalParameters:
     """Modal parameters at the buoy end of an equilibrium (vectorised over speeds)."""

@@ -20,6 +20,7 @@ cable: response is expected but shared); none is ``clear``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -28,7 +29,9 @@ from .parameters import AnalysisSettings, SystemParameters
 
 __all__ = [
     "SheddingAssessment",
+    "SheddingSource",
     "shedding_excitations",
+    "required_frequency",
     "screen_vortex_shedding",
     "CLASSIFICATIONS",
 ]
@@ -71,49 +74,60 @@ class SheddingAssessment:
     classification: str
 
 
+class SheddingSource(NamedTuple):
+    """A body that sheds vortices: its diameter, the velocity that sheds and f_s."""
+
+    source: str
+    diameter: float
+    flow_speed: float
+    shedding_hz: float
+
+
 def shedding_excitations(system: SystemParameters, equilibrium: Equilibrium,
-                         settings: AnalysisSettings):
-    """``(source, diameter, flow_speed, shedding_hz)`` for the cable and the buoy."""
+                         settings: AnalysisSettings) -> tuple[SheddingSource, SheddingSource]:
+    """The cable's and the buoy's shedding at one equilibrium."""
     speed = float(equilibrium.speed)
     angle = equilibrium.angle
     normal_speed = speed * float(cumulative_integral(
         np.sin(angle), equilibrium.arc_length, np.cos(angle) * equilibrium.curvature)[-1]) \
         / equilibrium.arc_length[-1]
     return (
-        ("cable", system.cable.diameter, normal_speed,
-         settings.strouhal_cable * normal_speed / system.cable.diameter),
-        ("buoy", system.buoy.diameter, speed,
-         settings.strouhal_buoy * speed / system.buoy.diameter),
+        SheddingSource("cable", system.cable.diameter, normal_speed,
+                       settings.strouhal_cable * normal_speed / system.cable.diameter),
+        SheddingSource("buoy", system.buoy.diameter, speed,
+                       settings.strouhal_buoy * speed / system.buoy.diameter),
     )
 
 
-def screen_vortex_shedding(system: SystemParameters, equilibrium: Equilibrium,
-                           in_plane_hz, out_of_plane_hz,
-                           settings: AnalysisSettings) -> tuple[SheddingAssessment, ...]:
-    """Screen every source and direction against all given modes.
+def required_frequency(sources, band: float) -> float:
+    """Highest frequency the screen needs: (1 + band) x the highest (in-line) excitation [Hz]."""
+    return (1.0 + band) * 2.0 * max(item.shedding_hz for item in sources)
+
+
+def screen_vortex_shedding(sources, in_plane_hz, out_of_plane_hz,
+                           band: float) -> tuple[SheddingAssessment, ...]:
+    """Screen every source of ``shedding_excitations`` and direction against all given modes.
 
     ``in_plane_hz`` and ``out_of_plane_hz`` must hold every mode from the
-    first up to at least ``(1 + band)`` times the highest excitation
-    (``analysis.required_frequency`` gives that limit), so mode numbers are
+    first up to at least :func:`required_frequency`, so mode numbers are
     positions in these arrays.
     """
     results = []
-    for source, diameter, flow_speed, shedding_hz in shedding_excitations(
-            system, equilibrium, settings):
+    for source, diameter, flow_speed, shedding_hz in sources:
         for direction, family, frequencies, multiple in (
                 ("cross_flow", "out_of_plane", np.asarray(out_of_plane_hz), 1.0),
                 ("in_line", "in_plane", np.asarray(in_plane_hz), 2.0)):
             excitation = multiple * shedding_hz
-            band = np.flatnonzero(np.abs(frequencies - excitation) <= settings.band * excitation)
-            nearest = int(np.argmin(np.abs(frequencies - excitation)))
+            distance = np.abs(frequencies - excitation)
+            in_band = np.flatnonzero(distance <= band * excitation) if excitation > 0.0 \
+                else np.empty(0, int)
+            nearest = int(np.argmin(distance))
             nearest_hz = float(frequencies[nearest])
-            if excitation == 0.0:
-                band = band[:0]
-            classification = CLASSIFICATIONS[min(len(band), 2)]
+            classification = CLASSIFICATIONS[min(len(in_band), 2)]
             results.append(SheddingAssessment(
                 source=source, direction=direction, mode_family=family,
                 shedding_hz=shedding_hz, excitation_hz=excitation, flow_speed=flow_speed,
-                band_modes=tuple(int(i) + 1 for i in band), nearest_mode=nearest + 1,
+                band_modes=tuple(int(i) + 1 for i in in_band), nearest_mode=nearest + 1,
                 nearest_hz=nearest_hz, frequency_ratio=excitation / nearest_hz,
                 reduced_velocity=flow_speed / (nearest_hz * diameter),
                 classification=classification))

@@ -15,7 +15,7 @@ from . import bag_cli
 from .figures import FIGURES, save_figure, table1_strain
 from .monitor import split_node_parameters
 from .params_file import ParamsFileError, load_params_file
-from .physics import (MODELS, AnalysisSettings, InfeasibleSystemError, ParameterError,
+from .physics import (MODELS, InfeasibleSystemError, ParameterError,
                       analyze, in_plane_eigenvalues, out_of_plane_eigenvalues,
                       settings_from_mapping, system_from_mapping)
 from .resources import share_path

@@ -114,11 +114,14 @@ def test_bag_player_clock_qos_and_clean_ctrl_c(tmp_path, ros, ros_domain):
     write_sample_bag(bag, SampleRecordConfig(hours=1.0), storage="mcap")
     clock = ros.subscribe(Clock, "/clock",
                           QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT))
-    player = _player(bag, ros_domain, tmp_path, "--rate", "10")
+    # a longer clock lead: discovery of the test's /clock subscription may take longer than
+    # the default 0.25 s on a loaded machine, and the first /clock must still be the start
+    player = _player(bag, ros_domain, tmp_path, "--rate", "10", "--clock-lead", "1.5")
+    start = 1_717_200_000
     try:
-        ros.spin_until(lambda: len(clock) > 20, 20.0, "/clock messages")
+        ros.spin_until(lambda: len(clock) > 20 and clock.messages[-1].clock.sec > start, 20.0,
+                       "/clock messages past the start")
         stamps = [m.clock.sec + m.clock.nanosec * 1e-9 for m in clock.messages]
-        start = 1_717_200_000
         assert stamps[0] == start  # held at the bag's start before the first message
         assert stamps == sorted(stamps) and stamps[-1] > start
         # offered QoS: sensor data on /current, reliable + transient local on parameters

@@ -21,11 +21,11 @@ import contextlib
 import importlib
 import os
 import shutil
+import struct
 import sys
 import tempfile
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable, Iterator, Mapping, Sequence
+from typing import Any, Iterable, Iterator, Mapping, NamedTuple, Sequence
 
 from rosbags.interfaces import (
     Qos,
@@ -36,6 +36,8 @@ from rosbags.interfaces import (
     QosTime,
 )
 from rosbags.rosbag2 import CompressionFormat, CompressionMode, Reader, StoragePlugin, Writer
+from rosbags.rosbag2.storage_mcap import McapWriter as _McapStorage
+from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer as _Sqlite3Storage
 from rosbags.typesys import Stores, get_typestore
 
 __all__ = [
@@ -151,10 +153,13 @@ def deserialize(data: bytes, msgtype: str) -> Any:
 
 # -- reading -----------------------------------------------------------------------------------
 
-@dataclass(frozen=True)
-class BagMessage:
+class BagMessage(NamedTuple):
     """One message of a bag: fully-qualified topic, type, bag timestamp [ns], CDR bytes and
-    its 0-based offset in the bag's time-ordered message stream."""
+    its 0-based offset in the bag's time-ordered message stream.
+
+    A named tuple rather than a dataclass: a replay makes one per message, and a
+    tuple costs a fifth of a frozen dataclass to create.
+    """
 
     topic: str
     msgtype: str
@@ -561,13 +566,59 @@ class BagWriter:
         """Write a message object or its CDR bytes at ``timestamp`` [ns]."""
         if self._writer is None:
             raise BagError("bag is not open for writing", path=self.path)
-        try:
-            conn = self._conns[fq_topic(topic)]
-        except KeyError:
-            raise BagError(f"topic {fq_topic(topic)} was not added", path=self.path) from None
+        conn = self._conns.get(topic)  # the fully-qualified name, as a replay writes it
+        if conn is None:
+            try:
+                conn = self._conns[fq_topic(topic)]
+            except KeyError:
+                raise BagError(f"topic {fq_topic(topic)} was not added",
+                               path=self.path) from None
         data = msg if isinstance(msg, (bytes, bytearray, memoryview)) else serialize(msg)
         self._writer.write(conn, int(timestamp), data)
         self.count += 1
+
+    def write_many(self, records: Iterable[tuple[str, int, bytes]]) -> None:
+        """Write ``(topic, timestamp_ns, cdr_bytes)`` records in order.
+
+        The bag is the one :meth:`write` would make record by record (the
+        tests compare the files byte for byte); for the two storages of
+        rosbags 0.11 the records go to the storage in one call instead of
+        several Python calls each, which is most of a replay's writing time.
+        """
+        if self._writer is None:
+            raise BagError("bag is not open for writing", path=self.path)
+        rows = []
+        for topic, timestamp, data in records:
+            conn = self._conns.get(topic)
+            if conn is None:
+                try:
+                    conn = self._conns[fq_topic(topic)]
+                except KeyError:
+                    raise BagError(f"topic {fq_topic(topic)} was not added",
+                                   path=self.path) from None
+            rows.append((conn.id, int(timestamp), data))
+        if not rows:
+            return
+        writer = self._writer
+        storage = writer.storage
+        if isinstance(storage, _McapStorage) and \
+                writer.compression_mode != CompressionMode.MESSAGE:
+            _mcap_write_many(storage, rows)
+        elif isinstance(storage, _Sqlite3Storage):
+            storage.cursor.executemany(
+                "INSERT INTO messages (topic_id, timestamp, data) VALUES(?, ?, ?)", rows)
+        else:  # pragma: no cover - another rosbags storage: its own per-message path
+            by_id = {conn.id: conn for conn in self._conns.values()}
+            for cid, timestamp, data in rows:
+                writer.write(by_id[cid], timestamp, data)
+            self.count += len(rows)
+            return
+        for cid, timestamp, _ in rows:
+            writer.counts[cid] += 1
+        stamps = [timestamp for _, timestamp, _ in rows]
+        writer.min_timestamp = min(writer.min_timestamp, min(stamps))
+        writer.max_timestamp = max(writer.max_timestamp, max(stamps))
+        self.count += len(rows)
 
     def close(self) -> Path:
         """Finish the bag and move it into place; returns the final path."""
@@ -600,6 +651,35 @@ class BagWriter:
         tmpdir, self._tmpdir = self._tmpdir, None
         if tmpdir is not None:
             shutil.rmtree(tmpdir, ignore_errors=True)
+
+
+_MCAP_MESSAGE = struct.Struct("<BQHIQQ")  # opcode, record length, channel, sequence, 2 times
+_MCAP_CHUNK_LIMIT = 2**20  # rosbags closes a chunk once it holds more than this
+
+
+def _mcap_write_many(storage: "_McapStorage", rows: list[tuple[int, int, bytes]]) -> None:
+    """rosbags' ``McapWriter.write`` for many messages: same records, chunks and indexes."""
+    chunk = storage.chunk
+    position = chunk.bio.tell()
+    pieces: list[bytes] = []
+    pack = _MCAP_MESSAGE.pack
+    for cid, timestamp, data in rows:
+        storage.message_start_time = min(timestamp, storage.message_start_time)
+        storage.message_end_time = max(timestamp, storage.message_end_time)
+        storage.channel_stats[cid] += 1
+        chunk.message_start_time = min(timestamp, chunk.message_start_time)
+        chunk.message_end_time = max(timestamp, chunk.message_end_time)
+        chunk.msgs[cid].append((timestamp, position))
+        pieces.append(pack(0x05, 22 + len(data), cid, 0, timestamp, timestamp))
+        pieces.append(data)
+        position += 31 + len(data)
+        if position > _MCAP_CHUNK_LIMIT:
+            chunk.bio.write(b"".join(pieces))
+            pieces = []
+            storage.close_chunk()
+            chunk = storage.chunk
+            position = chunk.bio.tell()
+    chunk.bio.write(b"".join(pieces))
 
 
 def _remove(path: Path) -> None:

@@ -84,7 +84,7 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 from cable_buoy_ros import physics
 from cable_buoy_ros.params_file import parameters_from_yaml
@@ -336,13 +336,21 @@ class Monitor:
     options of :data:`OPTION_SPECS`.  An invalid or statically infeasible
     initial configuration raises (ParameterError / InfeasibleSystemError):
     there is no "last good" state to fall back on.
+
+    ``analyze`` is the computation behind every analysis, with the signature
+    and errors of :func:`cable_buoy_ros.physics.analyze` (the default); the
+    offline replay passes one that answers from batches computed ahead
+    (:func:`cable_buoy_ros.physics.analyze_batch`), so the decisions here stay
+    the single copy.
     """
 
     def __init__(self, parameters: Mapping[str, Any] | None = None,
                  options: Mapping[str, Any] | None = None, *,
                  viv_margin: float = DEFAULT_VIV_MARGIN,
                  viv_clear_after: int = DEFAULT_VIV_CLEAR_AFTER,
-                 start_ns: int = 0) -> None:
+                 start_ns: int = 0,
+                 analyze: Callable[..., "physics.Analysis"] = physics.analyze) -> None:
+        self._analyze = analyze
         system, settings = self.check_parameters(parameters or {}, base=(None, None))
         self._system: SystemParameters = system
         self._settings: AnalysisSettings = settings
@@ -555,7 +563,7 @@ class Monitor:
     def _analyse(self, cause: str, stamp_ns: int) -> Update:
         east, north = self._current
         try:
-            analysis = physics.analyze(self._system, east, north, self._settings)
+            analysis = self._analyze(self._system, east, north, self._settings)
         except (InfeasibleSystemError, ParameterError) as exc:
             self._analysis_error = (f"infeasible at current ({east:.4g}, {north:.4g}) m/s: {exc}")
             self.counts["infeasible"] += 1

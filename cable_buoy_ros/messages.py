@@ -30,11 +30,15 @@ Input: :func:`current_from_twist` (TwistStamped -> east, north, stamp); the
 ``buoy_parameters`` YAML is parsed by
 :func:`cable_buoy_ros.params_file.parameters_from_yaml` (through
 :meth:`cable_buoy_ros.monitor.Monitor.update_parameters_message`).
+
+The offline replay writes the same messages as CDR bytes without rclpy objects
+(:mod:`cable_buoy_ros.cdr`); the values both carry beyond the physics results
+(tangent quaternions, tension colours, label text, equilibrium values) come
+from the functions defined there.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -44,6 +48,14 @@ from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
 from nav_msgs.msg import Path
 from std_msgs.msg import ColorRGBA, Float64MultiArray, Header, MultiArrayDimension
 from visualization_msgs.msg import Marker, MarkerArray
+
+# The layout constants and the numbers the outputs carry beyond the physics results are
+# defined in cdr.py (no rclpy there), so that these messages and the replay's CDR bytes
+# are computed by the same functions.
+from .cdr import (DEFAULT_LINE_WIDTH, EQUILIBRIUM_FIELDS, EQUILIBRIUM_LABEL, IN_PLANE_LABEL,
+                  OUT_OF_PLANE_LABEL, direction_quaternions, equilibrium_values,
+                  marker_label_text, tangent_quaternions, tension_at_points,
+                  tension_color_map, tension_colors)
 
 __all__ = [
     "EQUILIBRIUM_FIELDS",
@@ -65,35 +77,6 @@ __all__ = [
     "analysis_outputs",
     "tangent_quaternion",
 ]
-
-EQUILIBRIUM_FIELDS: tuple[str, ...] = (
-    "stamp_sec",               # stamp of the input current: integer seconds ...
-    "stamp_nanosec",           # ... and nanoseconds (exact in a float64)
-    "current_east",            # m/s
-    "current_north",           # m/s
-    "speed",                   # m/s
-    "heading",                 # rad, ENU: atan2(north, east)
-    "tension_buoy",            # N, P at S = L
-    "tension_anchor",          # N, P at S = 0
-    "angle_buoy",              # rad from horizontal
-    "angle_anchor",            # rad from horizontal
-    "buoy_east",               # m, buoy relative to the anchor
-    "buoy_north",              # m
-    "buoy_up",                 # m
-    "anchor_load_east",        # N, force of the cable on the anchor
-    "anchor_load_north",       # N
-    "anchor_load_up",          # N
-    "weight_ratio",            # R_w = (B - W) / (m_e g L)
-    "mass_ratio",              # z1 = M' / (m' L)
-    "lambda_over_pi",          # lambda / pi (Irvine parameter)
-    "strain",                  # eps = P / EA at the buoy
-    "closed_form_angle_deviation",    # max relative, fraction
-    "closed_form_tension_deviation",  # max relative, fraction
-    "closed_form_valid",       # 1.0 valid, 0.0 not
-)
-"""Order of ``~/equilibrium`` data; also its ``layout.dim[0].label`` (comma-joined)."""
-
-EQUILIBRIUM_LABEL = ",".join(EQUILIBRIUM_FIELDS)
 
 _NS = 1_000_000_000
 
@@ -148,42 +131,6 @@ def frequencies_message(hz, label: str) -> Float64MultiArray:
     return msg
 
 
-def equilibrium_values(analysis, stamp_ns: int) -> tuple[float, ...]:
-    """The ``~/equilibrium`` data in :data:`EQUILIBRIUM_FIELDS` order."""
-    eq = analysis.equilibrium
-    cf = analysis.closed_form
-    modal = analysis.modal
-    buoy = np.asarray(analysis.buoy_position_enu, dtype=float)
-    load = np.asarray(analysis.anchor_load_enu, dtype=float)
-    values = {
-        "stamp_sec": float(int(stamp_ns) // _NS),
-        "stamp_nanosec": float(int(stamp_ns) % _NS),
-        "current_east": analysis.current_east,
-        "current_north": analysis.current_north,
-        "speed": analysis.speed,
-        "heading": analysis.heading,
-        "tension_buoy": eq.tension_at_buoy,
-        "tension_anchor": eq.tension_at_anchor,
-        "angle_buoy": eq.angle_at_buoy,
-        "angle_anchor": eq.angle_at_anchor,
-        "buoy_east": buoy[0],
-        "buoy_north": buoy[1],
-        "buoy_up": buoy[2],
-        "anchor_load_east": load[0],
-        "anchor_load_north": load[1],
-        "anchor_load_up": load[2],
-        "weight_ratio": analysis.weight_ratio,
-        "mass_ratio": modal.mass_ratio,
-        "lambda_over_pi": modal.lambda_over_pi,
-        "strain": modal.strain,
-        "closed_form_angle_deviation": cf.angle_deviation,
-        "closed_form_tension_deviation": cf.tension_deviation,
-        "closed_form_valid": 1.0 if cf.valid else 0.0,
-    }
-    return tuple(float(np.asarray(values[name], dtype=float).reshape(-1)[0])
-                 for name in EQUILIBRIUM_FIELDS)
-
-
 def equilibrium_message(analysis, stamp_ns: int) -> Float64MultiArray:
     data = list(equilibrium_values(analysis, stamp_ns))
     msg = Float64MultiArray()
@@ -211,70 +158,54 @@ def equilibrium_stamp_ns(values: dict) -> int:
     return int(values["stamp_sec"]) * _NS + int(values["stamp_nanosec"])
 
 
+def _quaternion(q) -> Quaternion:
+    x, y, z, w = (float(v) for v in q)
+    return Quaternion(x=x, y=y, z=z, w=w)
+
+
+def _color(rgba) -> ColorRGBA:
+    r, g, b, a = (float(v) for v in rgba)
+    return ColorRGBA(r=r, g=g, b=b, a=a)
+
+
 def tangent_quaternion(direction) -> Quaternion:
     """Quaternion whose rotated x axis is ``direction`` (yaw then pitch, no roll)."""
-    dx, dy, dz = (float(v) for v in direction)
-    horizontal = math.hypot(dx, dy)
-    if horizontal == 0.0 and dz == 0.0:
-        return Quaternion(w=1.0)
-    yaw = math.atan2(dy, dx)
-    pitch = -math.atan2(dz, horizontal)
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-    return Quaternion(x=-sy * sp, y=cy * sp, z=sy * cp, w=cy * cp)
-
-
-def _tangents(points: np.ndarray) -> np.ndarray:
-    if len(points) < 2:
-        return np.tile([1.0, 0.0, 0.0], (len(points), 1))
-    return np.gradient(points, axis=0)
+    return _quaternion(direction_quaternions(np.asarray(direction, dtype=float).reshape(1, 3))[0])
 
 
 def path_message(analysis, frame_id: str, stamp_ns: int) -> Path:
     """nav_msgs/Path of the cable (anchor first) in ``frame_id``."""
     points = np.asarray(analysis.shape_enu, dtype=float).reshape(-1, 3)
-    tangents = _tangents(points)
+    orientations = tangent_quaternions(points)
     header = _header(frame_id, stamp_ns)
     msg = Path(header=header)
     poses = []
-    for p, t in zip(points, tangents):
+    for p, q in zip(points, orientations):
         pose = Pose()
         pose.position = Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
-        pose.orientation = tangent_quaternion(t)
+        pose.orientation = _quaternion(q)
         poses.append(PoseStamped(header=header, pose=pose))
     msg.poses = poses
     return msg
 
 
-def _tension_at_points(analysis, count: int) -> np.ndarray:
-    tension = np.asarray(analysis.equilibrium.tension, dtype=float).ravel()
-    if len(tension) == count:
-        return tension
-    # the shape may be sampled differently from the solution: interpolate on arc length
-    source = np.linspace(0.0, 1.0, len(tension))
-    return np.interp(np.linspace(0.0, 1.0, count), source, tension)
-
-
 def tension_color(fraction: float) -> ColorRGBA:
     """Blue (0, lowest tension) -> red (1, highest)."""
-    f = min(max(float(fraction), 0.0), 1.0)
-    return ColorRGBA(r=f, g=0.2 * (1.0 - abs(2.0 * f - 1.0)), b=1.0 - f, a=1.0)
+    return _color(tension_color_map(float(fraction)))
 
 
 def marker_array(analysis, frame_id: str, stamp_ns: int, buoy_diameter: float,
-                 line_width: float = 0.05) -> MarkerArray:
+                 line_width: float = DEFAULT_LINE_WIDTH) -> MarkerArray:
     """Cable LINE_STRIP coloured by tension, buoy SPHERE and a text label."""
     header = _header(frame_id, stamp_ns)
     points = np.asarray(analysis.shape_enu, dtype=float).reshape(-1, 3)
-    tension = _tension_at_points(analysis, len(points))
-    low, high = (float(tension.min()), float(tension.max())) if len(tension) else (0.0, 0.0)
-    span = high - low
+    tension = tension_at_points(analysis.equilibrium.tension, len(points))
 
     cable = Marker(header=header, ns="cable", id=0, type=Marker.LINE_STRIP, action=Marker.ADD)
     cable.pose.orientation.w = 1.0
     cable.scale.x = float(line_width)
     cable.points = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in points]
-    cable.colors = [tension_color((t - low) / span if span > 0.0 else 0.5) for t in tension]
+    cable.colors = [_color(c) for c in tension_colors(tension)]
     cable.color = ColorRGBA(r=1.0, g=1.0, b=1.0, a=1.0)
 
     buoy_enu = np.asarray(analysis.buoy_position_enu, dtype=float)
@@ -292,10 +223,9 @@ def marker_array(analysis, frame_id: str, stamp_ns: int, buoy_diameter: float,
     label.pose.orientation.w = 1.0
     label.scale.z = max(float(buoy_diameter), 0.3)
     label.color = ColorRGBA(r=1.0, g=1.0, b=1.0, a=1.0)
-    in_plane = np.asarray(analysis.in_plane_hz, dtype=float)
-    f1 = f"{in_plane[0]:.3f} Hz" if len(in_plane) else "n/a"
-    label.text = (f"T buoy {float(eq.tension_at_buoy):.0f} N, anchor "
-                  f"{float(eq.tension_at_anchor):.0f} N, f1 {f1}")
+    in_plane = np.asarray(analysis.in_plane_hz, dtype=float).ravel()
+    label.text = marker_label_text(eq.tension_at_buoy, eq.tension_at_anchor,
+                                   in_plane[0] if len(in_plane) else None)
     return MarkerArray(markers=[cable, buoy, label])
 
 
@@ -315,8 +245,8 @@ def diagnostic_array(status, stamp_ns: int, name: str, hardware_id: str) -> Diag
 def analysis_outputs(analysis, stamp_ns: int, frame_id: str, buoy_diameter: float) -> Outputs:
     """All analysis outputs of one update (what the node and the replay publish)."""
     return Outputs(
-        in_plane=frequencies_message(analysis.in_plane_hz, "in_plane_hz"),
-        out_of_plane=frequencies_message(analysis.out_of_plane_hz, "out_of_plane_hz"),
+        in_plane=frequencies_message(analysis.in_plane_hz, IN_PLANE_LABEL),
+        out_of_plane=frequencies_message(analysis.out_of_plane_hz, OUT_OF_PLANE_LABEL),
         equilibrium=equilibrium_message(analysis, stamp_ns),
         cable_shape=path_message(analysis, frame_id, stamp_ns),
         markers=marker_array(analysis, frame_id, stamp_ns, buoy_diameter),

@@ -1,11 +1,12 @@
-"""Physics-core benchmark: one full monitor update per model, and a vectorised sweep.
+"""Physics-core benchmark: one monitor update per model, the batched update, and a sweep.
 
 One update = numerical equilibrium + closed-form comparison + the 10 lowest
-in-plane and out-of-plane frequencies + the vortex-shedding screen (with
-every mode up to the excitation) for Table 1 at V = 1 m/s.  Prints medians
+in-plane and out-of-plane frequencies + the vortex-shedding screen for
+Table 1 at V = 1 m/s.  The batch is ``analyze_batch`` (taut) on currents
+drawn uniformly from 0.2..1.5 m/s, reported per current.  Prints medians
 and 99th percentiles; the machine is shared, so read them as such.
 
-    .venv/bin/python benchmarks/bench_physics.py [--runs 1000]
+    .venv/bin/python benchmarks/bench_physics.py [--runs 1000] [--batch-runs 15]
 """
 
 import argparse
@@ -14,11 +15,12 @@ import time
 
 import numpy as np
 
-from cable_buoy_ros.physics import AnalysisSettings, SystemParameters, analyze, sweep_currents
+from cable_buoy_ros.physics import (AnalysisSettings, SystemParameters, analyze, analyze_batch,
+                                    sweep_currents)
 
 
 def _timings(function, runs):
-    function()                                   # warm caches (quadrature nodes, imports)
+    function()                                   # warm caches (quadrature nodes, root tables)
     samples = []
     for _ in range(runs):
         start = time.perf_counter()
@@ -30,6 +32,7 @@ def _timings(function, runs):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=1000)
+    parser.add_argument("--batch-runs", type=int, default=15)
     parser.add_argument("--sweep-size", type=int, default=10000)
     args = parser.parse_args()
     system = SystemParameters()
@@ -44,12 +47,22 @@ def main():
               f"p99 {1e3 * np.percentile(samples, 99):7.3f} ms   ({args.runs} runs, "
               f"screen reaches mode {modes})")
     print(f"ratio variable_tension / taut: {medians['variable_tension'] / medians['taut']:.1f}")
+    taut = AnalysisSettings(model="taut", mode_count=10)
+    rng = np.random.default_rng(0)
+    for size in (1000, 4096):
+        speed = rng.uniform(0.2, 1.5, size)
+        heading = rng.uniform(-np.pi, np.pi, size)
+        east, north = speed * np.cos(heading), speed * np.sin(heading)
+        samples = _timings(lambda: analyze_batch(system, east, north, taut), args.batch_runs)
+        median = statistics.median(samples)
+        print(f"analyze_batch taut, {size} currents 0.2-1.5 m/s: median {1e3 * median:.1f} ms "
+              f"= {1e6 * median / size:.2f} us per current ({args.batch_runs} runs, "
+              f"{medians['taut'] / (median / size):.0f}x faster than analyze each)")
     speeds = np.linspace(0.0, 2.0, args.sweep_size)
     samples = _timings(lambda: sweep_currents(system, speeds, mode_count=10), 5)
     sweep = statistics.median(samples)
     print(f"sweep of {args.sweep_size} speeds (equilibrium + 10 + 10 taut frequencies): "
-          f"median {1e3 * sweep:.1f} ms = {1e6 * sweep / args.sweep_size:.2f} us per speed "
-          f"({medians['taut'] / (sweep / args.sweep_size):.0f}x faster than one update each)")
+          f"median {1e3 * sweep:.1f} ms = {1e6 * sweep / args.sweep_size:.2f} us per speed")
 
 
 if __name__ == "__main__":

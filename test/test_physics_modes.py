@@ -322,3 +322,78 @@ def test_in_plane_mode_shapes_match_fe_eigenvectors(lam_over_pi, z1):
         code = modes.in_plane_mode_shape(roots[n], lam2, z1, TABLE1_EPS, xi)
         code = code / code[np.argmax(np.abs(fe_shape))]
         np.testing.assert_allclose(code, fe_shape, atol=1e-5, err_msg=f"mode {n + 1}")
+
+
+# ----------------------------------------------------------- mode numbers
+@pytest.mark.parametrize("z1", (0.0, 1e-8, 0.05, 3.44, 100.0, 1e4, math.inf))
+def test_mode_numbers_give_the_count_list_roots_bit_for_bit(z1):
+    """modes= solves only the brackets asked for; each root is the count= list's, exactly."""
+    rng = np.random.default_rng(11)
+    lam2 = (np.array([0.0, 2.0, 6.0, 20.0]) * math.pi)**2
+    eps = np.array([TABLE1_EPS, 1e-3, LARGE_EPS, TABLE1_EPS])
+    numbers = rng.integers(1, 121, size=(4, 9))
+    numbers[0, :3] = (1, 1, 120)                           # repeats and the ends of the list
+    full = modes.in_plane_eigenvalues(lam2, z1, eps, count=120)
+    np.testing.assert_array_equal(modes.in_plane_eigenvalues(lam2, z1, eps, modes=numbers),
+                                  np.take_along_axis(full, numbers - 1, axis=1))
+    # one list of modes for every parameter set, and the out-of-plane roots likewise
+    np.testing.assert_array_equal(modes.in_plane_eigenvalues(lam2, z1, eps, modes=numbers[1]),
+                                  full[:, numbers[1] - 1])
+    out_of_plane = modes.out_of_plane_eigenvalues(z1, count=120)
+    np.testing.assert_array_equal(modes.out_of_plane_eigenvalues(z1, modes=numbers),
+                                  out_of_plane[numbers - 1])
+    if math.isfinite(z1):
+        solver = modes.InPlaneRoots(z1, out_of_plane)
+        np.testing.assert_array_equal(solver(lam2, eps, numbers),
+                                      np.take_along_axis(full, numbers - 1, axis=1))
+
+
+def test_mode_numbers_with_a_mass_ratio_per_row():
+    z1 = np.array([0.1, 3.44, 50.0])
+    numbers = np.array([[1, 7, 40], [2, 3, 33], [5, 5, 60]])
+    full = modes.out_of_plane_eigenvalues(z1, count=60)
+    np.testing.assert_array_equal(modes.out_of_plane_eigenvalues(z1, modes=numbers),
+                                  np.take_along_axis(full, numbers - 1, axis=1))
+    full = modes.in_plane_eigenvalues(250.0, z1, TABLE1_EPS, count=60)
+    np.testing.assert_array_equal(modes.in_plane_eigenvalues(250.0, z1, TABLE1_EPS,
+                                                             modes=numbers),
+                                  np.take_along_axis(full, numbers - 1, axis=1))
+
+
+def test_brackets_bound_the_roots_with_their_limits():
+    """Out-of-plane root n in ((n-1) pi, (n-1/2) pi) for 0 < z1 < inf: the upper end at
+    z1 = 0 (eq 34), the lower end as z1 -> inf, where the pendulum root goes to 0 and the
+    fixed-fixed string (z1 = inf) is numbered from n pi; in-plane root n in its interlacing
+    bracket (in_plane_brackets), for z1 = inf between string roots n and n+1."""
+    n = np.arange(1, 201)
+    for z1 in (1e-6, 0.1, 3.44, 100.0, 1e6):
+        roots = modes.out_of_plane_eigenvalues(z1, count=200)
+        assert np.all(roots > (n - 1) * math.pi) and np.all(roots < (n - 0.5) * math.pi)
+    np.testing.assert_array_equal(modes.out_of_plane_eigenvalues(0.0, count=200),
+                                  (n - 0.5) * math.pi)
+    heavy = modes.out_of_plane_eigenvalues(1e10, count=200)
+    assert heavy[0] < 1e-4
+    np.testing.assert_allclose(heavy[1:], (n[1:] - 1) * math.pi, rtol=1e-9)
+    np.testing.assert_allclose(modes.out_of_plane_eigenvalues(math.inf, count=200), n * math.pi,
+                               rtol=1e-15)
+    for z1 in (0.0, 0.1, 3.44, 100.0, math.inf):
+        lower, upper = modes.in_plane_brackets(modes.out_of_plane_eigenvalues(z1, count=151), z1)
+        for lam_over_pi in (0.0, 2.0, 6.0, 20.0):
+            roots = modes.in_plane_eigenvalues((lam_over_pi * math.pi)**2, z1, TABLE1_EPS,
+                                               count=150)
+            assert np.all(roots >= lower[:150] * (1 - 1e-15)), (z1, lam_over_pi)
+            assert np.all(roots <= upper[:150] * (1 + 1e-15)), (z1, lam_over_pi)
+
+
+def test_mode_number_errors():
+    with pytest.raises(ValueError, match="exactly one"):
+        modes.in_plane_eigenvalues(1.0, 1.0, TABLE1_EPS, count=3, modes=[1, 2])
+    with pytest.raises(ValueError, match="start at 1"):
+        modes.out_of_plane_eigenvalues(1.0, modes=[0, 1])
+    with pytest.raises(ValueError, match="integer"):
+        modes.out_of_plane_eigenvalues(1.0, modes=[1.0, 2.0])
+    with pytest.raises(ValueError, match="needs as many"):
+        modes.in_plane_eigenvalues(1.0, 1.0, TABLE1_EPS, modes=[3, 9],
+                                   out_of_plane=modes.out_of_plane_eigenvalues(1.0, count=5))
+    with pytest.raises(ValueError, match="finite"):
+        modes.InPlaneRoots(math.inf, np.arange(1, 5) * math.pi)

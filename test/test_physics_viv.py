@@ -17,7 +17,9 @@ import pytest
 from scipy.integrate import quad
 
 import fe_reference as fe
-from cable_buoy_ros.physics import AnalysisSettings, SystemParameters, analyze
+from cable_buoy_ros.physics import (AnalysisSettings, ModeFrequencies, SheddingSource,
+                                    SystemParameters, analyze, screen_vortex_shedding,
+                                    screen_windows)
 
 TABLE1 = SystemParameters()
 TAUT = AnalysisSettings(model="taut", mode_count=6)
@@ -202,3 +204,60 @@ def test_variable_tension_screen_uses_variable_tension_frequencies():
             item = _assessment(analysis, source, direction)
             assert item.band_modes == expected["band"], (source, direction)
             assert item.nearest_hz == pytest.approx(expected["nearest_hz"], rel=1e-4)
+
+
+# ----------------------------------------------------------- windows of the screen
+def _synthetic_screen_case(rng, count=300, currents=40):
+    """Out-of-plane 'roots' spaced pi/2..pi, in-plane ones anywhere in their interlacing
+    brackets (a fifth on an end), and excitations placed on modes and on band edges."""
+    out_of_plane = np.cumsum(rng.uniform(math.pi / 2, math.pi, count))
+    lower = np.concatenate([[0.0], out_of_plane[:-1]])
+    fraction = rng.uniform(size=count)
+    fraction[rng.uniform(size=count) < 0.1] = 0.0
+    fraction[rng.uniform(size=count) < 0.1] = 1.0
+    fraction[0] = max(fraction[0], 0.05)          # a mode at 0 Hz would make the ratio 0/0
+    in_plane = lower + (out_of_plane - lower) * fraction
+    scale = rng.uniform(0.05, 0.3, currents)
+    band = float(rng.choice([0.05, 0.2, 0.5, rng.uniform(0.01, 0.6)]))
+    mode = rng.integers(0, count // 6, size=(2, currents))
+    hz = {"in_plane": in_plane * scale[:, None], "out_of_plane": out_of_plane * scale[:, None]}
+    rows = np.arange(currents)
+    shedding = []
+    for k in range(2):
+        target = hz["in_plane"][rows, mode[k]] / 2 if k else hz["out_of_plane"][rows, mode[k]]
+        kind = rng.integers(0, 5, currents)
+        shedding.append(np.select([kind == 0, kind == 1, kind == 2, kind == 3],
+                                  [target, target / (1 + band), target / (1 - band), 0.0],
+                                  target * rng.uniform(0.5, 1.5, currents)))
+    sources = (SheddingSource("cable", 0.0155, rng.uniform(0, 2, currents), shedding[0]),
+               SheddingSource("buoy", 0.6, rng.uniform(0, 2, currents), shedding[1]))
+    return sources, band, scale, (lower, out_of_plane), out_of_plane, hz
+
+
+def test_windowed_screen_equals_the_every_mode_screen():
+    """Modes chosen from the bounds decide the screen as every mode does, ties and edges too."""
+    rng = np.random.default_rng(3)
+    classes = set()
+    for _ in range(60):
+        sources, band, scale, in_plane_bounds, out_of_plane, hz = _synthetic_screen_case(rng)
+        windows = screen_windows(sources, band, scale, in_plane_bounds,
+                                 (out_of_plane, out_of_plane))
+        rows = np.arange(len(scale))[:, None]
+        windowed = screen_vortex_shedding(
+            sources, band, *(ModeFrequencies(windows[family], hz[family][rows, windows[family] - 1])
+                             for family in ("in_plane", "out_of_plane")))
+        every = np.arange(1, len(out_of_plane) + 1)
+        full = screen_vortex_shedding(sources, band, ModeFrequencies(every, hz["in_plane"]),
+                                      ModeFrequencies(every, hz["out_of_plane"]))
+        assert windowed == full
+        classes |= {item.classification for row in full for item in row}
+    assert classes == {"clear", "lock_in", "multi_mode"}
+
+
+def test_windows_need_bounds_past_the_band():
+    rng = np.random.default_rng(5)
+    sources, band, scale, in_plane_bounds, out_of_plane, _ = _synthetic_screen_case(rng)
+    short = slice(0, 20)
+    with pytest.raises(ValueError, match="bounds reach mode 20"):
+        screen_windows(sources, band, scale, tuple(a[short] for a in in_plane_bounds),
+                       (out_of_plane[short], out_of_plane[short]))

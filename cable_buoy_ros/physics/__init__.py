@@ -6,31 +6,32 @@ and a variable-tension model) and a vortex-shedding screen.  Equation
 numbers refer to "Linear vibration characteristics of cable–buoy systems".
 """
 
-from .analysis import Analysis, Sweep, analyze, check_current, sweep_currents
+from .analysis import Analysis, Sweep, analyze, analyze_batch, check_current, sweep_currents
 from .equilibrium import (MAX_CURRENT_SPEED, ClosedFormComparison, Equilibrium,
                           closed_form_equilibrium, compare_closed_form, solve_equilibrium)
-from .modes import (ModalParameters, in_plane_characteristic, in_plane_eigenvalues,
-                    in_plane_mode_shape, modal_parameters, out_of_plane_characteristic,
-                    out_of_plane_eigenvalues, out_of_plane_mode_shape)
+from .modes import (InPlaneRoots, ModalParameters, in_plane_brackets, in_plane_characteristic,
+                    in_plane_eigenvalues, in_plane_mode_shape, modal_parameters,
+                    out_of_plane_characteristic, out_of_plane_eigenvalues, out_of_plane_mode_shape)
 from .parameters import (MODELS, PARAMETER_SPECS, TABLE1_BUOY_VOLUME, AnalysisSettings,
                          BuoyParameters, CableParameters, InfeasibleSystemError,
                          ParameterError, ParameterSpec, SystemParameters,
                          settings_from_mapping, system_from_mapping, to_mapping)
 from .variable_tension import default_basis_size, variable_tension_eigenvalues
-from .viv import (CLASSIFICATIONS, SheddingAssessment, SheddingSource, required_frequency,
-                  screen_vortex_shedding, shedding_excitations)
+from .viv import (CLASSIFICATIONS, DIRECTIONS, ModeFrequencies, SheddingAssessment,
+                  SheddingSource, required_frequency, screen_vortex_shedding, screen_windows,
+                  shedding_excitations)
 
 __all__ = [
-    "Analysis", "Sweep", "analyze", "check_current", "sweep_currents",
+    "Analysis", "Sweep", "analyze", "analyze_batch", "check_current", "sweep_currents",
     "MAX_CURRENT_SPEED", "ClosedFormComparison", "Equilibrium", "closed_form_equilibrium",
     "compare_closed_form", "solve_equilibrium",
-    "ModalParameters", "in_plane_characteristic", "in_plane_eigenvalues", "in_plane_mode_shape",
-    "modal_parameters", "out_of_plane_characteristic", "out_of_plane_eigenvalues",
-    "out_of_plane_mode_shape",
+    "InPlaneRoots", "ModalParameters", "in_plane_brackets", "in_plane_characteristic",
+    "in_plane_eigenvalues", "in_plane_mode_shape", "modal_parameters",
+    "out_of_plane_characteristic", "out_of_plane_eigenvalues", "out_of_plane_mode_shape",
     "MODELS", "PARAMETER_SPECS", "TABLE1_BUOY_VOLUME", "AnalysisSettings", "BuoyParameters",
     "CableParameters", "InfeasibleSystemError", "ParameterError", "ParameterSpec",
     "SystemParameters", "settings_from_mapping", "system_from_mapping", "to_mapping",
     "default_basis_size", "variable_tension_eigenvalues",
-    "CLASSIFICATIONS", "SheddingAssessment", "SheddingSource", "required_frequency",
-    "screen_vortex_shedding", "shedding_excitations",
+    "CLASSIFICATIONS", "DIRECTIONS", "ModeFrequencies", "SheddingAssessment", "SheddingSource",
+    "required_frequency", "screen_vortex_shedding", "screen_windows", "shedding_excitations",
 ]

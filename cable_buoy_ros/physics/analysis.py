@@ -1,27 +1,44 @@
 """One complete update of the monitor: equilibrium, frequencies and shedding screen.
 
 :func:`analyze` is the single computation behind the ROS node, the bag
-replay and the CLI.  Frames follow REP 103: the current is given east and
-north in m/s and positions and forces come back in the anchor's ENU frame.
+replay and the CLI; :func:`analyze_batch` gives the same for many currents
+at once (the offline replay).  Frames follow REP 103: the current is given
+east and north in m/s and positions and forces come back in the anchor's
+ENU frame.
+
+The taut model screens vortex shedding without computing every mode up to
+the excitation: the out-of-plane roots depend on z_1 alone, the same for
+every current, and bound the in-plane ones (interlacing), so only the few
+in-plane modes next to each band edge and excitation are solved (see
+:func:`.viv.screen_windows`) besides the published ones.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
 from .equilibrium import (ClosedFormComparison, Equilibrium, compare_closed_form,
                           solve_equilibrium, MAX_CURRENT_SPEED)
-from .modes import (ModalParameters, in_plane_eigenvalues, modal_parameters,
+from .modes import (InPlaneRoots, ModalParameters, in_plane_eigenvalues, modal_parameters,
                     out_of_plane_eigenvalues)
-from .parameters import AnalysisSettings, ParameterError, SystemParameters
+from .parameters import AnalysisSettings, InfeasibleSystemError, ParameterError, SystemParameters
 from .variable_tension import variable_tension_eigenvalues
-from .viv import (SheddingAssessment, required_frequency, screen_vortex_shedding,
-                  shedding_excitations)
+from .viv import (ModeFrequencies, SheddingAssessment, frozen_instance, required_frequency,
+                  screen_vortex_shedding, screen_windows, shedding_excitations)
 
-__all__ = ["Analysis", "Sweep", "analyze", "check_current", "sweep_currents"]
+__all__ = ["Analysis", "Sweep", "analyze", "analyze_batch", "check_current", "sweep_currents"]
+
+BATCH_BLOCK = 512
+"""Currents that analyze_batch solves together: enough to spread numpy's cost per call thin,
+few enough for the working arrays to stay in cache."""
+
+TABLE_STEP = 64
+"""The in-plane solver (out-of-plane roots as brackets) is kept per z_1 for a whole multiple
+of this many modes, so that currents screened up to about the same mode share one."""
 
 
 @dataclass(frozen=True)
@@ -159,29 +176,215 @@ def analyze(system: SystemParameters, current_east: float, current_north: float 
     """
     speed = check_current(current_east, current_north)
     equilibrium = solve_equilibrium(system, speed)
+    if settings.model == "taut":
+        modal, in_plane_hz, out_of_plane_hz, shedding = _taut_modes(system, settings,
+                                                                    equilibrium)
+    else:
+        modal, in_plane_hz, out_of_plane_hz, shedding = _variable_tension_modes(
+            system, settings, equilibrium)
+    return _analysis(system, settings, float(current_east), float(current_north), equilibrium,
+                     compare_closed_form(system, equilibrium), modal[0], in_plane_hz[0],
+                     out_of_plane_hz[0], shedding)
+
+
+def analyze_batch(system: SystemParameters, current_east, current_north,
+                  settings: AnalysisSettings = AnalysisSettings()) -> list[Analysis]:
+    """:func:`analyze` for many currents: item i is ``analyze(system, e[i], n[i], settings)``.
+
+    For the taut model the currents go in blocks of :data:`BATCH_BLOCK`,
+    each through one vectorised equilibrium, one in-plane root solve and
+    one screen (the out-of-plane roots are the system's, shared by all);
+    variable_tension analyses them one by one.  The arrays of each result
+    are views into its block's arrays.
+
+    Parameters
+    ----------
+    system : SystemParameters
+    current_east, current_north : array_like
+        1-D, one length: the currents, ENU [m/s].
+    settings : AnalysisSettings
+
+    Raises
+    ------
+    ParameterError
+        Naming the first current that is not finite or faster than 10 m/s.
+    InfeasibleSystemError
+        B - W <= m_e g L, or naming the first current that lays the cable on
+        the seabed (analyze the others one by one).
+    """
+    east, north = _current_components(current_east, current_north)
+    speeds = [math.hypot(e, n) for e, n in zip(east, north)]   # as check_current
+    _check_components(east, north, speeds)
+    system.check_feasible()             # not a matter of any one current
+    if settings.model != "taut":
+        return [_indexed(index, analyze, system, e, n, settings)
+                for index, (e, n) in enumerate(zip(east, north))]
+    analyses = []
+    for start in range(0, len(speeds), BATCH_BLOCK):
+        stop = start + BATCH_BLOCK
+        analyses += _taut_block(system, settings, east[start:stop], north[start:stop],
+                                speeds[start:stop], start)
+    return analyses
+
+
+def _taut_block(system, settings, east, north, speeds, first_index) -> list[Analysis]:
+    """Taut analyses of currents ``first_index``, ... of a batch, vectorised."""
+    equilibrium = _batch_equilibrium(system, np.array(speeds), first_index)
+    closed_form = compare_closed_form(system, equilibrium)
+    modal, in_plane_hz, out_of_plane_hz, shedding = _taut_modes(system, settings, equilibrium)
+    arc_length, weight_ratio = equilibrium.arc_length, system.weight_ratio
+    rows = zip(speeds, equilibrium.tension, equilibrium.angle, equilibrium.curvature,
+               equilibrium.horizontal, equilibrium.vertical, equilibrium.buoy_drag,
+               closed_form.angle_deviation.tolist(), closed_form.tension_deviation.tolist(),
+               closed_form.valid.tolist())
+    analyses = []
+    for i, (speed, tension, angle, curvature, horizontal, vertical, buoy_drag,
+            angle_deviation, tension_deviation, valid) in enumerate(rows):
+        row_equilibrium = frozen_instance(Equilibrium, {
+            "speed": speed, "arc_length": arc_length, "tension": tension, "angle": angle,
+            "curvature": curvature, "horizontal": horizontal, "vertical": vertical,
+            "buoy_drag": buoy_drag})
+        row_closed_form = frozen_instance(ClosedFormComparison, {
+            "angle_deviation": angle_deviation, "tension_deviation": tension_deviation,
+            "weight_ratio": weight_ratio, "valid": valid})
+        analyses.append(_analysis(system, settings, east[i], north[i], row_equilibrium,
+                                  row_closed_form, modal[i], in_plane_hz[i],
+                                  out_of_plane_hz[i], shedding[i]))
+    return analyses
+
+
+def _current_components(current_east, current_north) -> tuple[list, list]:
+    try:
+        east = np.asarray(current_east, dtype=float)
+        north = np.asarray(current_north, dtype=float)
+    except (TypeError, ValueError) as error:
+        raise ParameterError(f"currents are not arrays of numbers: {error}") from None
+    if east.ndim != 1 or east.shape != north.shape:
+        raise ParameterError(f"current east {east.shape} and north {north.shape} components "
+                             "must be 1-D arrays of one length")
+    return east.tolist(), north.tolist()
+
+
+def _check_components(east, north, speeds) -> None:
+    """ParameterError naming the first current analyze would refuse."""
+    valid = np.isfinite(east) & np.isfinite(north) & (np.array(speeds) <= MAX_CURRENT_SPEED)
+    if not valid.all():
+        index = int(np.argmin(valid))
+        _indexed(index, check_current, east[index], north[index])
+
+
+def _indexed(index, function, *args):
+    """``function(*args)``, with the index of the current in the message of its error."""
+    try:
+        return function(*args)
+    except (ParameterError, InfeasibleSystemError) as error:
+        raise type(error)(f"current {index}: {error}") from None
+
+
+def _batch_equilibrium(system: SystemParameters, speeds: np.ndarray,
+                       first_index: int) -> Equilibrium:
+    """Vectorised equilibrium; InfeasibleSystemError names the first infeasible current."""
+    try:
+        return solve_equilibrium(system, speeds)
+    except InfeasibleSystemError:
+        pass
+    # Bisect for the first infeasible speed, half a block at a time.
+    start, stop = 0, len(speeds)
+    while stop - start > 1:
+        middle = (start + stop) // 2
+        try:
+            solve_equilibrium(system, speeds[start:middle])
+            start = middle
+        except InfeasibleSystemError:
+            stop = middle
+    _indexed(first_index + start, solve_equilibrium, system, float(speeds[start]))
+    raise AssertionError("unreachable: the bisected speed is infeasible")
+
+
+def _analysis(system, settings, current_east, current_north, equilibrium, closed_form, modal,
+              in_plane_hz, out_of_plane_hz, shedding) -> Analysis:
+    """The Analysis of these parts (built as by its ``__init__``, see frozen_instance)."""
+    return frozen_instance(Analysis, {
+        "system": system, "settings": settings, "current_east": current_east,
+        "current_north": current_north, "equilibrium": equilibrium,
+        "closed_form": closed_form, "modal": modal, "in_plane_hz": in_plane_hz,
+        "out_of_plane_hz": out_of_plane_hz, "shedding": shedding})
+
+
+def _modal_rows(modal: ModalParameters) -> list[ModalParameters]:
+    """ModalParameters of each current of (possibly vectorised) ones, with floats."""
+    columns = [np.asarray(value).reshape(-1).tolist() for value in (
+        modal.tension, modal.curvature, modal.lambda_squared, modal.strain,
+        modal.frequency_scale)]
+    mass_ratio = modal.mass_ratio
+    return [frozen_instance(ModalParameters, {
+        "tension": tension, "curvature": curvature, "lambda_squared": lambda_squared,
+        "mass_ratio": mass_ratio, "strain": strain, "frequency_scale": frequency_scale})
+        for tension, curvature, lambda_squared, strain, frequency_scale in zip(*columns)]
+
+
+@lru_cache(maxsize=16)
+def _in_plane_roots(mass_ratio: float, count: int) -> InPlaneRoots:
+    """The in-plane solver for modes 1..count, kept: its brackets depend on z_1 alone."""
+    out_of_plane = out_of_plane_eigenvalues(mass_ratio, count=count)
+    out_of_plane.flags.writeable = False
+    return InPlaneRoots(mass_ratio, out_of_plane)
+
+
+def _taut_modes(system, settings, equilibrium):
+    """Modal parameters, published frequencies and shedding screen of the taut model.
+
+    For one equilibrium or a vectorised one; the frequencies have one row
+    per current and the screen is a tuple (one equilibrium) or a list of
+    tuples.
+    """
+    modal = modal_parameters(system, equilibrium)
+    scale = np.asarray(modal.frequency_scale).reshape(-1)
+    published = settings.mode_count
+    sources = shedding_excitations(system, equilibrium, settings)
+    # Windows reach 4 modes above the highest band edge, whose mode is below eta / pi + 2.
+    highest_eta = required_frequency(sources, settings.band) / scale.min()
+    size = max(published, int(highest_eta / math.pi) + 6)
+    solver = _in_plane_roots(system.mass_ratio, -(-size // TABLE_STEP) * TABLE_STEP)
+    table = solver.out_of_plane
+    windows = screen_windows(sources, settings.band, scale, (solver.ends[:-1], solver.ends[1:]),
+                             (table, table))
+    # Solve the published in-plane modes and the window columns that reach above them.
+    in_plane_windows = windows["in_plane"]
+    beyond = (in_plane_windows > published).any(axis=0)
+    solved = np.concatenate([np.zeros((len(scale), 1), int) + np.arange(1, published + 1),
+                             in_plane_windows[:, beyond]], axis=1)
+    in_plane_hz = solver(np.asarray(modal.lambda_squared).reshape(-1),
+                         np.asarray(modal.strain).reshape(-1), solved) * scale[:, None]
+    position = np.where(beyond, published + np.cumsum(beyond) - 1, in_plane_windows - 1)
+    out_of_plane_windows = windows["out_of_plane"]
+    shedding = screen_vortex_shedding(
+        sources, settings.band,
+        ModeFrequencies(in_plane_windows,
+                        in_plane_hz[np.arange(len(scale))[:, None], position]),
+        ModeFrequencies(out_of_plane_windows, table[out_of_plane_windows - 1] * scale[:, None]))
+    return (_modal_rows(modal), in_plane_hz[:, :published], table[:published] * scale[:, None],
+            shedding)
+
+
+def _variable_tension_modes(system, settings, equilibrium):
+    """As :func:`_taut_modes` for variable_tension, one equilibrium: every mode to the screen's."""
     modal = modal_parameters(system, equilibrium)
     sources = shedding_excitations(system, equilibrium, settings)
     limit_eta = required_frequency(sources, settings.band) / modal.frequency_scale
-    if settings.model == "taut":
-        count = max(settings.mode_count, int(limit_eta / math.pi) + 3)
-        out_of_plane = out_of_plane_eigenvalues(modal.mass_ratio, count=count)
-        in_plane = in_plane_eigenvalues(modal.lambda_squared, modal.mass_ratio, modal.strain,
-                                        count=count, out_of_plane=out_of_plane)
-    else:
-        # Lower tension along the cable packs more modes below the limit than at the buoy.
-        packing = math.sqrt(equilibrium.tension_at_buoy / equilibrium.tension_at_anchor)
-        count = max(settings.mode_count, int(limit_eta * packing / math.pi) + 3)
-        in_plane, out_of_plane = variable_tension_eigenvalues(system, equilibrium, count)
+    # Lower tension along the cable packs more modes below the limit than at the buoy.
+    packing = math.sqrt(equilibrium.tension_at_buoy / equilibrium.tension_at_anchor)
+    count = max(settings.mode_count, int(limit_eta * packing / math.pi) + 3)
+    in_plane, out_of_plane = variable_tension_eigenvalues(system, equilibrium, count)
+    numbers = np.arange(1, count + 1)
     in_plane_hz = in_plane * modal.frequency_scale
     out_of_plane_hz = out_of_plane * modal.frequency_scale
-    return Analysis(
-        system=system, settings=settings,
-        current_east=float(current_east), current_north=float(current_north),
-        equilibrium=equilibrium, closed_form=compare_closed_form(system, equilibrium),
-        modal=modal,
-        in_plane_hz=in_plane_hz[:settings.mode_count],
-        out_of_plane_hz=out_of_plane_hz[:settings.mode_count],
-        shedding=screen_vortex_shedding(sources, in_plane_hz, out_of_plane_hz, settings.band))
+    shedding = screen_vortex_shedding(sources, settings.band,
+                                      ModeFrequencies(numbers, in_plane_hz),
+                                      ModeFrequencies(numbers, out_of_plane_hz))
+    published = settings.mode_count
+    return (_modal_rows(modal), in_plane_hz[None, :published],
+            out_of_plane_hz[None, :published], shedding)
 
 
 @dataclass(frozen=True)

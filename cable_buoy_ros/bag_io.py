@@ -24,6 +24,7 @@ import shutil
 import struct
 import sys
 import tempfile
+from collections import Counter
 from pathlib import Path
 from typing import Any, Iterable, Iterator, Mapping, NamedTuple, Sequence
 
@@ -613,11 +614,10 @@ class BagWriter:
                 writer.write(by_id[cid], timestamp, data)
             self.count += len(rows)
             return
-        for cid, timestamp, _ in rows:
-            writer.counts[cid] += 1
-        stamps = [timestamp for _, timestamp, _ in rows]
-        writer.min_timestamp = min(writer.min_timestamp, min(stamps))
-        writer.max_timestamp = max(writer.max_timestamp, max(stamps))
+        for cid, count in Counter(cid for cid, _, _ in rows).items():
+            writer.counts[cid] += count
+        writer.min_timestamp = min(writer.min_timestamp, min(t for _, t, _ in rows))
+        writer.max_timestamp = max(writer.max_timestamp, max(t for _, t, _ in rows))
         self.count += len(rows)
 
     def close(self) -> Path:
@@ -659,27 +659,38 @@ _MCAP_CHUNK_LIMIT = 2**20  # rosbags closes a chunk once it holds more than this
 
 def _mcap_write_many(storage: "_McapStorage", rows: list[tuple[int, int, bytes]]) -> None:
     """rosbags' ``McapWriter.write`` for many messages: same records, chunks and indexes."""
+    pack = _MCAP_MESSAGE.pack
     chunk = storage.chunk
     position = chunk.bio.tell()
     pieces: list[bytes] = []
-    pack = _MCAP_MESSAGE.pack
-    for cid, timestamp, data in rows:
-        storage.message_start_time = min(timestamp, storage.message_start_time)
-        storage.message_end_time = max(timestamp, storage.message_end_time)
-        storage.channel_stats[cid] += 1
-        chunk.message_start_time = min(timestamp, chunk.message_start_time)
-        chunk.message_end_time = max(timestamp, chunk.message_end_time)
+    first = 0  # first row of the open chunk
+    for index, (cid, timestamp, data) in enumerate(rows):
         chunk.msgs[cid].append((timestamp, position))
         pieces.append(pack(0x05, 22 + len(data), cid, 0, timestamp, timestamp))
         pieces.append(data)
         position += 31 + len(data)
         if position > _MCAP_CHUNK_LIMIT:
-            chunk.bio.write(b"".join(pieces))
-            pieces = []
+            _mcap_fill_chunk(storage, chunk, pieces, rows[first:index + 1])
             storage.close_chunk()
             chunk = storage.chunk
             position = chunk.bio.tell()
+            pieces = []
+            first = index + 1
+    if first < len(rows):
+        _mcap_fill_chunk(storage, chunk, pieces, rows[first:])
+
+
+def _mcap_fill_chunk(storage, chunk, pieces: list[bytes], rows) -> None:
+    """Append the records of ``rows`` to ``chunk`` and the statistics their writes keep."""
     chunk.bio.write(b"".join(pieces))
+    low = min(t for _, t, _ in rows)
+    high = max(t for _, t, _ in rows)
+    chunk.message_start_time = min(low, chunk.message_start_time)
+    chunk.message_end_time = max(high, chunk.message_end_time)
+    storage.message_start_time = min(low, storage.message_start_time)
+    storage.message_end_time = max(high, storage.message_end_time)
+    for cid, count in Counter(cid for cid, _, _ in rows).items():
+        storage.channel_stats[cid] += count
 
 
 def _remove(path: Path) -> None:

@@ -86,6 +86,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping
 
+import numpy as np
+
 from cable_buoy_ros import physics
 from cable_buoy_ros.params_file import parameters_from_yaml
 from cable_buoy_ros.physics import (
@@ -317,8 +319,13 @@ class VivHysteresis:
         return VivWarning(self.active, event, self.quiet_count, self.triggers)
 
 
-def _fmt(value: float, digits: int = 6) -> str:
-    return f"{float(value):.{digits}g}"
+def _fmt(value: float) -> str:
+    return "%.6g" % float(value)
+
+
+def _fmt_list(values) -> str:
+    return ", ".join(["%.6g" % v for v in np.asarray(values, dtype=float).tolist()])
+
 
 
 def _describe_assessment(a) -> str:
@@ -372,6 +379,7 @@ class Monitor:
         self._analysis_error: str | None = None
         self._viv = VivHysteresis(viv_margin, viv_clear_after)
         # counters
+        self._text_cache: dict[str, tuple] = {}
         self.counts = {"analyses": 0, "infeasible": 0, "deadband_skipped": 0,
                        "currents_rejected": 0, "parameters_rejected": 0,
                        "parameter_updates": 0}
@@ -601,7 +609,9 @@ class Monitor:
         viv = self._viv
         if viv.active:
             if viv.triggers:
-                detail = "; ".join(_describe_assessment(a) for a in viv.triggers)
+                described = self._analysis_values()[1]
+                detail = "; ".join(described.get(id(a)) or _describe_assessment(a)
+                                   for a in viv.triggers)
             else:
                 detail = f"clearing ({viv.quiet_count}/{viv.clear_after} quiet analyses)"
             conditions.append((Level.WARN, f"VIV: {detail}"))
@@ -627,30 +637,8 @@ class Monitor:
             add(("current stamp [s]", "none"))
         age = "none" if self._received_ns is None else f"{(now_ns - self._received_ns) / _NS:.3f}"
         add(("current age [s]", age))
-        add(("stale_timeout [s]", _fmt(self.stale_timeout)))
-        add(("deadband [m/s]", _fmt(self.deadband)))
-        add(("model", self._settings.model))
-        add(("mode count", str(self._settings.mode_count)))
-        add(("weight ratio R_w", _fmt(self._system.weight_ratio)))
-        a = self._analysis
-        if a is not None:
-            add(("analysis stamp [s]", f"{self._analysis_stamp_ns / _NS:.9f}"))
-            add(("analysis current [m/s]", f"{_fmt(a.current_east)}, {_fmt(a.current_north)}"))
-            add(("speed [m/s]", _fmt(a.speed)))
-            add(("heading [deg]", _fmt(math.degrees(a.heading))))
-            eq = a.equilibrium
-            add(("tension at buoy [N]", _fmt(eq.tension_at_buoy)))
-            add(("tension at anchor [N]", _fmt(eq.tension_at_anchor)))
-            add(("angle at buoy [deg]", _fmt(math.degrees(eq.angle_at_buoy))))
-            add(("angle at anchor [deg]", _fmt(math.degrees(eq.angle_at_anchor))))
-            add(("buoy position ENU [m]", ", ".join(_fmt(v) for v in a.buoy_position_enu)))
-            add(("in-plane [Hz]", ", ".join(_fmt(v) for v in a.in_plane_hz)))
-            add(("out-of-plane [Hz]", ", ".join(_fmt(v) for v in a.out_of_plane_hz)))
-            add(("closed form valid", str(bool(a.closed_form.valid)).lower()))
-            for s in a.shedding:
-                add((f"VIV {s.source} {s.direction}", _describe_assessment(s)))
-        else:
-            add(("analysis stamp [s]", "none"))
+        values.extend(self._configuration_values())
+        values.extend(self._analysis_values()[0])
         add(("VIV warning", "active" if self._viv.active else "clear"))
         add(("VIV quiet analyses", f"{self._viv.quiet_count}/{self._viv.clear_after}"))
         add(("last current error", self._current_error or "none"))
@@ -659,3 +647,47 @@ class Monitor:
         for key, count in self.counts.items():
             add((key.replace("_", " "), str(count)))
         return values
+
+    # The status is built after every analysis and on every timer tick, mostly from
+    # values that change only with the configuration or the analysis: their text is
+    # kept until those change (identity of the objects, which are replaced, never
+    # mutated).
+    def _configuration_values(self) -> tuple[tuple[str, str], ...]:
+        key = (self._options, self._system, self._settings)
+        cached = self._text_cache.get("configuration")
+        if cached is None or any(a is not b for a, b in zip(cached[0], key)):
+            text = (("stale_timeout [s]", _fmt(self.stale_timeout)),
+                    ("deadband [m/s]", _fmt(self.deadband)),
+                    ("model", self._settings.model),
+                    ("mode count", str(self._settings.mode_count)),
+                    ("weight ratio R_w", _fmt(self._system.weight_ratio)))
+            cached = self._text_cache["configuration"] = (key, text)
+        return cached[1]
+
+    def _analysis_values(self) -> tuple[tuple[tuple[str, str], ...], dict[int, str]]:
+        """Key/values of the last good analysis, and its shedding descriptions by id."""
+        a = self._analysis
+        cached = self._text_cache.get("analysis")
+        if cached is not None and cached[0] is a:
+            return cached[1], cached[2]
+        if a is None:
+            text, described = (("analysis stamp [s]", "none"),), {}
+        else:
+            eq = a.equilibrium
+            described = {id(s): _describe_assessment(s) for s in a.shedding}
+            text = (
+                ("analysis stamp [s]", f"{self._analysis_stamp_ns / _NS:.9f}"),
+                ("analysis current [m/s]", f"{_fmt(a.current_east)}, {_fmt(a.current_north)}"),
+                ("speed [m/s]", _fmt(a.speed)),
+                ("heading [deg]", _fmt(math.degrees(a.heading))),
+                ("tension at buoy [N]", _fmt(eq.tension_at_buoy)),
+                ("tension at anchor [N]", _fmt(eq.tension_at_anchor)),
+                ("angle at buoy [deg]", _fmt(math.degrees(eq.angle_at_buoy))),
+                ("angle at anchor [deg]", _fmt(math.degrees(eq.angle_at_anchor))),
+                ("buoy position ENU [m]", _fmt_list(a.buoy_position_enu)),
+                ("in-plane [Hz]", _fmt_list(a.in_plane_hz)),
+                ("out-of-plane [Hz]", _fmt_list(a.out_of_plane_hz)),
+                ("closed form valid", "true" if a.closed_form.valid else "false"),
+            ) + tuple((f"VIV {s.source} {s.direction}", described[id(s)]) for s in a.shedding)
+        self._text_cache["analysis"] = (a, text, described)
+        return text, described

@@ -4,7 +4,7 @@
 each ``current`` / ``buoy_parameters`` message to a
 :class:`cable_buoy_ros.monitor.Monitor` configured like the node (same params
 file), and writes what the ``mooring_monitor`` node publishes for that input
--- built by the same :mod:`cable_buoy_ros.messages` functions -- into the
+-- serialized by the same :mod:`cable_buoy_ros.cdr` encoder -- into the
 output bag, at the input message's bag timestamp:
 
 * an analysis (``Update.ok``): ``/mooring_monitor/in_plane_frequencies``,
@@ -37,9 +37,18 @@ record -a`` on the live system would have them, so the output alone can be
 plotted.  ``csv`` writes one row per current message (and per parameter
 re-analysis): the measured current and the published (last good) analysis.
 
-Streaming: constant memory whatever the record's length; the output bag and
-CSV are written to temporary files next to their targets and renamed only on
-success (nothing is left behind on an error or Ctrl-C).
+Speed without a second code path: the bag is processed in chunks of
+:data:`CHUNK_MESSAGES` messages.  The currents of a chunk (up to the next
+``buoy_parameters`` message) are analysed ahead in one vectorised call
+(:class:`BatchedAnalyze`), the monitor then takes them one by one and makes
+every decision as in the node, the outputs are serialized in one batch by
+:mod:`cable_buoy_ros.cdr` -- the encoder the node publishes with -- and
+written with :meth:`BagWriter.write_many`.
+
+Streaming: constant memory whatever the record's length (one chunk at a
+time); the output bag and CSV are written to temporary files next to their
+targets and renamed only on success (nothing is left behind on an error or
+Ctrl-C).
 """
 
 from __future__ import annotations
@@ -56,10 +65,11 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Callable
 
-from . import messages
+from . import cdr, messages
 from .bag_io import (BagError, BagReader, BagWriter, STORAGE_FORMATS, atomic_path, fq_topic,
                      qos_latched)
 from .monitor import Monitor, split_node_parameters, validate_frame_id
+from . import physics
 from .physics import InfeasibleSystemError, ParameterError
 
 __all__ = ["ReplayConfig", "ReplayResult", "Replayer", "replay_bag", "config_from_params_file",
@@ -150,27 +160,72 @@ class ReplayResult:
         return self.messages_read / self.seconds if self.seconds > 0 else float("nan")
 
 
-class Replayer:
-    """The node's decisions for a stream of input messages, as publications.
+class BatchedAnalyze:
+    """:func:`physics.analyze` answered from a batch computed ahead.
 
-    ``emit(topic, timestamp_ns, message)`` receives each output in the node's
-    publication order.  ``row(dict)`` (optional) receives CSV rows.
+    :meth:`prepare` runs :func:`physics.analyze_batch` (one vectorised solve)
+    for the currents the monitor is about to see; a call with the same
+    system and settings and one of those currents returns that analysis,
+    anything else (a re-analysis after a parameter update, a batch that
+    failed because one current was infeasible) is computed on the spot by
+    :func:`physics.analyze`, errors included.  The monitor keeps making
+    every decision.
     """
 
-    def __init__(self, config: ReplayConfig, emit: Callable[[str, int, Any], None],
-                 row: Callable[[dict], None] | None = None) -> None:
+    def __init__(self) -> None:
+        self._for: tuple | None = None
+        self._ready: dict[tuple[float, float], Any] = {}
+        self.batched = 0
+        self.single = 0
+
+    def prepare(self, system, settings, currents: list[tuple[float, float]]) -> None:
+        self._for = (system, settings)
+        self._ready = {}
+        if not currents:
+            return
+        east, north = zip(*currents)
+        try:
+            analyses = physics.analyze_batch(system, east, north, settings)
+        except (InfeasibleSystemError, ParameterError):
+            return  # one by one below, so each current gets its own outcome
+        self._ready = {(a.current_east, a.current_north): a for a in analyses}
+
+    def __call__(self, system, east: float, north: float, settings):
+        if self._for is not None and system is self._for[0] and settings is self._for[1]:
+            found = self._ready.get((east, north))
+            if found is not None:
+                self.batched += 1
+                return found
+        self.single += 1
+        return physics.analyze(system, east, north, settings)
+
+
+class Replayer:
+    """The node's decisions for a stream of input messages, as serialized publications.
+
+    Inputs go in through :meth:`copy_input`, :meth:`on_current` and
+    :meth:`on_parameters`; :meth:`drain` returns everything published since
+    the last drain as ``(topic, timestamp_ns, cdr_bytes)`` in the node's
+    publication order.  The five analysis outputs of all updates between two
+    drains are serialized in one batch (:func:`cdr.analysis_outputs`).
+    ``row(dict)`` (optional) receives CSV rows.
+    """
+
+    def __init__(self, config: ReplayConfig, row: Callable[[dict], None] | None = None) -> None:
         self.config = config
-        self.emit = emit
         self.row = row
+        self.analyze = BatchedAnalyze()
         try:
             validate_frame_id(config.frame_id)
-            self.monitor = Monitor(config.parameters, config.options, start_ns=0)
+            self.monitor = Monitor(config.parameters, config.options, start_ns=0,
+                                   analyze=self.analyze)
         except (ParameterError, InfeasibleSystemError) as exc:
             raise BagError(f"invalid configuration: {exc}") from None
         topics = list(output_topics(config.node_name))
-        self.t_in, self.t_out, self.t_eq, self.t_shape, self.t_markers, self.t_diag = topics
+        self.analysis_topics, self.t_diag = tuple(topics[:5]), topics[5]
         self.diagnostic_name = _diagnostic_name()
         self._last_input_ns: int | None = None
+        self._outbox: list[tuple[str | None, int, Any]] = []
         self.outcomes: dict[str, int] = {}
 
     # --------------------------------------------------------------- helpers
@@ -179,21 +234,13 @@ class Replayer:
 
     def _diagnostics(self, now_ns: int) -> None:
         status = self.monitor.status(now_ns)
-        self.emit(self.t_diag, now_ns, messages.diagnostic_array(
-            status, now_ns, self.diagnostic_name, self.config.frame_id))
-
-    def _outputs(self, update, now_ns: int) -> None:
-        out = messages.analysis_outputs(update.analysis, update.stamp_ns, self.config.frame_id,
-                                        update.system.buoy.diameter)
-        self.emit(self.t_in, now_ns, out.in_plane)
-        self.emit(self.t_out, now_ns, out.out_of_plane)
-        self.emit(self.t_eq, now_ns, out.equilibrium)
-        self.emit(self.t_shape, now_ns, out.cable_shape)
-        self.emit(self.t_markers, now_ns, out.markers)
+        self._outbox.append((self.t_diag, now_ns, cdr.diagnostic_array(
+            now_ns, int(status.level), self.diagnostic_name, status.message,
+            self.config.frame_id, status.values)))
 
     def _handle_update(self, update, now_ns: int) -> None:
         if update.ok:
-            self._outputs(update, now_ns)
+            self._outbox.append((None, now_ns, update))  # serialized at drain()
         self._diagnostics(now_ns)
 
     def _timer(self, now_ns: int) -> None:
@@ -208,11 +255,39 @@ class Replayer:
         if last is None or now_ns > last:
             self._last_input_ns = now_ns
 
+    def drain(self) -> list[tuple[str, int, bytes]]:
+        """Everything published since the last call, serialized, in publication order."""
+        updates = [payload for topic, _, payload in self._outbox if topic is None]
+        encoded = iter(cdr.analysis_outputs(
+            [u.analysis for u in updates], [u.stamp_ns for u in updates],
+            self.config.frame_id, [u.system.buoy.diameter for u in updates]))
+        published = []
+        for topic, stamp, payload in self._outbox:
+            if topic is None:
+                published.extend(zip(self.analysis_topics, (stamp,) * 5, next(encoded)))
+            else:
+                published.append((topic, stamp, payload))
+        self._outbox = []
+        return published
+
     # ----------------------------------------------------------------- inputs
-    def on_current(self, msg, now_ns: int) -> None:
-        """A TwistStamped received at node time ``now_ns`` (the bag timestamp)."""
+    def copy_input(self, topic: str, timestamp_ns: int, data: bytes) -> None:
+        """An input message as recorded, in order with the outputs."""
+        self._outbox.append((topic, timestamp_ns, data))
+
+    def prepare(self, currents: list[tuple[float, float]]) -> None:
+        """Compute ahead the analyses of the currents about to arrive (valid ones only)."""
+        valid = []
+        for east, north in currents:
+            try:
+                valid.append(self.monitor.validate_current(east, north))
+            except ParameterError:
+                pass  # rejected by the monitor when it arrives
+        self.analyze.prepare(self.monitor.system, self.monitor.settings, valid)
+
+    def on_current(self, east: float, north: float, stamp_ns: int, now_ns: int) -> None:
+        """A current (TwistStamped values) received at node time ``now_ns`` (the bag timestamp)."""
         self._timer(now_ns)
-        east, north, stamp_ns = messages.current_from_twist(msg)
         update, diagnostics_due = self.monitor.receive_current(east, north, stamp_ns, now_ns)
         if update is None:
             self._count("deadband")
@@ -226,10 +301,10 @@ class Replayer:
                                "deadband" if update is None else update.outcome, east, north,
                                update))
 
-    def on_parameters(self, msg, now_ns: int) -> None:
-        """A std_msgs/String ``buoy_parameters`` message received at ``now_ns``."""
+    def on_parameters(self, text: str, now_ns: int) -> None:
+        """A ``buoy_parameters`` message (std_msgs/String data) received at ``now_ns``."""
         self._timer(now_ns)
-        result = self.monitor.update_parameters_message(msg.data)
+        result = self.monitor.update_parameters_message(text)
         if result.accepted and result.changed:
             self._diagnostics(now_ns)  # the node's parameter mirror publishes diagnostics
         self._count("parameters_accepted" if result.accepted else "parameters_rejected")
@@ -351,6 +426,45 @@ def _storage_of(path: Path) -> str:
         return "sqlite3"
 
 
+CHUNK_MESSAGES = 4096
+"""Input messages read, analysed in one batch and written per step (bounded memory)."""
+
+
+def _chunks(iterable, size: int):
+    chunk = []
+    for item in iterable:
+        chunk.append(item)
+        if len(chunk) == size:
+            yield chunk
+            chunk = []
+    if chunk:
+        yield chunk
+
+
+def _current_runs(chunk, current_topic: str):
+    """``(start, stop)``: runs of current messages, each ended by a parameters message or the
+    chunk's end (``stop`` is that message's index)."""
+    start = 0
+    for index, bag_msg in enumerate(chunk):
+        if bag_msg.topic != current_topic:
+            yield start, index
+            start = index + 1
+    if start < len(chunk):
+        yield start, len(chunk)
+
+
+def _decode_input(bag_msg, current_topic: str, path: Path):
+    """(east, north, stamp_ns) of a current, the text of a buoy_parameters message."""
+    if bag_msg.topic != current_topic:
+        return bag_msg.decode(str(path)).data
+    try:
+        return cdr.decode_twist_stamped(bag_msg.data)
+    except ValueError as exc:
+        raise BagError(f"corrupt message: cannot deserialize {bag_msg.msgtype}: {exc}",
+                       path=path, topic=bag_msg.topic, offset=bag_msg.offset,
+                       timestamp=bag_msg.timestamp) from None
+
+
 def replay_bag(in_bag: str | os.PathLike, out_bag: str | os.PathLike | None,
                config: ReplayConfig | None = None, *, csv_path: str | os.PathLike | None = None,
                storage: str | None = None, progress: bool | None = None,
@@ -395,30 +509,38 @@ def replay_bag(in_bag: str | os.PathLike, out_bag: str | os.PathLike | None,
                     for topic in inputs:
                         writer.add_topic(topic, topics[topic], reader.offered_qos(topic))
 
-            def emit(topic: str, stamp: int, msg: Any) -> None:
-                counts[topic] = counts.get(topic, 0) + 1
-                if writer is not None:
-                    writer.write(topic, stamp, msg)
-
-            replayer = Replayer(config, emit)
+            replayer = Replayer(config)
             if csv_path is not None:
                 tmp_csv = stack.enter_context(atomic_path(csv_path, overwrite=True))
                 csv_file = stack.enter_context(open(tmp_csv, "w", newline="", encoding="utf-8"))
                 replayer.row = _CsvSink(csv_file, replayer.monitor.settings.mode_count)
             copy = writer is not None and copy_inputs
-            for bag_msg in reader.messages(inputs):
-                msg = bag_msg.decode(str(in_bag))
-                if copy:
-                    writer.write(bag_msg.topic, bag_msg.timestamp, bag_msg.data)
-                if bag_msg.topic == cur_topic:
-                    replayer.on_current(msg, bag_msg.timestamp)
-                else:
-                    replayer.on_parameters(msg, bag_msg.timestamp)
-                in_counts[bag_msg.topic] += 1
+            for chunk in _chunks(reader.messages(inputs), CHUNK_MESSAGES):
+                values = [_decode_input(m, cur_topic, in_bag) for m in chunk]
+                for start, stop in _current_runs(chunk, cur_topic):
+                    # currents up to the next buoy_parameters message share its parameters
+                    replayer.prepare([v[:2] for v in values[start:stop]])
+                    for bag_msg, value in zip(chunk[start:stop], values[start:stop]):
+                        if copy:
+                            replayer.copy_input(bag_msg.topic, bag_msg.timestamp, bag_msg.data)
+                        replayer.on_current(*value, bag_msg.timestamp)
+                    if stop < len(chunk):
+                        bag_msg = chunk[stop]
+                        if copy:
+                            replayer.copy_input(bag_msg.topic, bag_msg.timestamp, bag_msg.data)
+                        replayer.on_parameters(values[stop], bag_msg.timestamp)
+                for bag_msg in chunk:
+                    in_counts[bag_msg.topic] += 1
+                published = replayer.drain()
+                for topic, _, _ in published:
+                    if topic not in in_counts:  # the node's outputs, not the copied inputs
+                        counts[topic] = counts.get(topic, 0) + 1
+                if writer is not None:
+                    writer.write_many(published)
                 if result.first_stamp_ns is None:
-                    result.first_stamp_ns = bag_msg.timestamp
-                result.last_stamp_ns = bag_msg.timestamp
-                n += 1
+                    result.first_stamp_ns = chunk[0].timestamp
+                result.last_stamp_ns = chunk[-1].timestamp
+                n += len(chunk)
                 progress_bar.update(n)
             progress_bar.update(n, force=True)
         # every context above closed without error: bag and CSV are in place

@@ -331,3 +331,38 @@ def test_ctrl_c_leaves_nothing_behind(tmp_path):
     assert process.returncode == 130, stderr
     assert "Traceback" not in stderr
     assert list(out_dir.iterdir()) == []
+
+
+def test_chunks_and_batched_analyses_change_nothing(bags, tmp_path, monkeypatch):
+    """The replay's speed-ups leave its output alone: chunk boundaries anywhere (inside a
+    run of currents, next to a parameter message) and batched analyses give the bag of a
+    replay that takes one message at a time and analyses each current with analyze()."""
+    import cable_buoy_ros.replay as replay
+    from cable_buoy_ros.physics import InfeasibleSystemError
+
+    config = config_from_params_file(PARAMS)
+    config.parameters["modes.model"] = "taut"
+    batched = replay_bag(bags["mcap"], tmp_path / "batched", config)
+    assert batched.outcomes["parameters_accepted"] == 2
+    monkeypatch.setattr(replay, "CHUNK_MESSAGES", 97)
+    chunked = replay_bag(bags["mcap"], tmp_path / "chunked", config)
+
+    def no_batch(*args, **kwargs):
+        raise InfeasibleSystemError("batches disabled for this test")
+
+    monkeypatch.setattr(replay.physics, "analyze_batch", no_batch)
+    monkeypatch.setattr(replay, "CHUNK_MESSAGES", 1)
+    single = replay_bag(bags["mcap"], tmp_path / "single", config)
+    assert batched.outputs == chunked.outputs == single.outputs
+    assert batched.monitor_counts == single.monitor_counts
+
+    def messages_of(name):
+        with BagReader(tmp_path / name) as reader:
+            return [(m.topic, m.timestamp, m.data) for m in reader.messages()]
+
+    reference = messages_of("single")
+    assert len(reference) == sum(single.outputs.values()) + single.messages_read
+    for name in ("batched", "chunked"):
+        got = messages_of(name)
+        assert [(t, s) for t, s, _ in got] == [(t, s) for t, s, _ in reference]
+        assert [d for _, _, d in got] == [d for _, _, d in reference], name

@@ -8,9 +8,9 @@ replays it into an output bag (the full node output, as the CLI does) and
 reports messages/s, wall time, and the peak memory of the replay (tracemalloc
 peak of Python allocations during the run, and the process's ru_maxrss
 increase).  A second pass with no output bag (computation only) separates the
-cost of writing.  ``--profile`` prints where the time goes per message:
-reading+deserializing, the Monitor (``analyze()``), building the output
-messages (messages.py), serializing and writing.
+cost of writing.  ``--profile`` prints where the time goes per message
+(cProfile, so inflated): reading, decoding, the batched physics, the
+monitor's decisions and status, serializing (cdr) and writing.
 
 Every input message is processed: currents within the node's 5 mm/s deadband
 produce no output, exactly as in the node, and the counts are reported.
@@ -102,12 +102,13 @@ def run(model: str, bag: Path, workdir: Path, profile: bool, compute_only: bool 
         n = out["with_output_bag"]["messages"]
         picks = {  # (file suffix, function) -> cumulative time
             "read (rosbags)": ("bag_io.py", "messages"),
-            "deserialize (rclpy)": ("bag_io.py", "decode"),
-            "physics.analyze": ("physics/analysis.py", "analyze"),
-            "messages.analysis_outputs": ("messages.py", "analysis_outputs"),
+            "decode (cdr)": ("cdr.py", "decode_twist_stamped"),
+            "physics.analyze_batch": ("physics/analysis.py", "analyze_batch"),
+            "Monitor.receive_current": ("monitor.py", "receive_current"),
             "Monitor.status": ("monitor.py", "status"),
-            "messages.diagnostic_array": ("messages.py", "diagnostic_array"),
-            "BagWriter.write": ("bag_io.py", "write"),
+            "cdr.diagnostic_array": ("cdr.py", "diagnostic_array"),
+            "cdr.analysis_outputs": ("cdr.py", "analysis_outputs"),
+            "BagWriter.write_many": ("bag_io.py", "write_many"),
         }
         breakdown = {}
         for name, (suffix, func) in picks.items():

@@ -31,10 +31,12 @@ Input: :func:`current_from_twist` (TwistStamped -> east, north, stamp); the
 :func:`cable_buoy_ros.params_file.parameters_from_yaml` (through
 :meth:`cable_buoy_ros.monitor.Monitor.update_parameters_message`).
 
-The offline replay writes the same messages as CDR bytes without rclpy objects
-(:mod:`cable_buoy_ros.cdr`); the values both carry beyond the physics results
-(tangent quaternions, tension colours, label text, equilibrium values) come
-from the functions defined there.
+The node and the offline replay publish these messages as CDR bytes built
+without rclpy objects (:mod:`cable_buoy_ros.cdr`); the builders here give the
+same messages as rclpy objects, for code that wants them and as the reference
+``test/test_cdr.py`` checks the bytes against.  The values both carry beyond
+the physics results (tangent quaternions, tension colours, label text,
+equilibrium values) come from the functions defined in :mod:`cable_buoy_ros.cdr`.
 """
 
 from __future__ import annotations

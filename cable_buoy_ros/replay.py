@@ -55,6 +55,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import gc
 import io
 import math
 import os
@@ -426,7 +427,7 @@ def _storage_of(path: Path) -> str:
         return "sqlite3"
 
 
-CHUNK_MESSAGES = 4096
+CHUNK_MESSAGES = 1024
 """Input messages read, analysed in one batch and written per step (bounded memory)."""
 
 
@@ -451,6 +452,26 @@ def _current_runs(chunk, current_topic: str):
             start = index + 1
     if start < len(chunk):
         yield start, len(chunk)
+
+
+@contextlib.contextmanager
+def _collection_per_chunk():
+    """Python's cyclic garbage collector once per chunk instead of automatically.
+
+    A chunk allocates hundreds of thousands of objects (analyses, status text,
+    CDR bytes) that live until it is written; automatic collections would scan
+    them again and again (a fifth of the replay's time).  The objects that
+    existed before the replay are frozen out of the scans meanwhile.
+    """
+    was_enabled = gc.isenabled()
+    gc.freeze()
+    gc.disable()
+    try:
+        yield gc.collect
+    finally:
+        gc.unfreeze()
+        if was_enabled:
+            gc.enable()
 
 
 def _decode_input(bag_msg, current_topic: str, path: Path):
@@ -499,6 +520,7 @@ def replay_bag(in_bag: str | os.PathLike, out_bag: str | os.PathLike | None,
         n = 0
         with contextlib.ExitStack() as stack:
             stack.callback(progress_bar.close)
+            collect_garbage = stack.enter_context(_collection_per_chunk())
             writer = None
             if out_bag is not None:
                 writer = stack.enter_context(BagWriter(out_bag, storage, overwrite=overwrite,
@@ -541,6 +563,7 @@ def replay_bag(in_bag: str | os.PathLike, out_bag: str | os.PathLike | None,
                     result.first_stamp_ns = chunk[0].timestamp
                 result.last_stamp_ns = chunk[-1].timestamp
                 n += len(chunk)
+                collect_garbage()
                 progress_bar.update(n)
             progress_bar.update(n, force=True)
         # every context above closed without error: bag and CSV are in place

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -71,26 +71,33 @@ class Analysis:
         """R_w, eq (21)."""
         return self.system.weight_ratio
 
-    @property
+    # The ENU geometry is computed once per analysis (the node's status and its five
+    # outputs all read it) and read-only, since it is shared.
+    @cached_property
     def shape_enu(self) -> np.ndarray:
         """Cable points (N x 3, anchor first) in the anchor's ENU frame [m]."""
         east, north = math.cos(self.heading), math.sin(self.heading)
         horizontal = self.equilibrium.horizontal
-        return np.column_stack([horizontal * east, horizontal * north, self.equilibrium.vertical])
+        shape = np.column_stack([horizontal * east, horizontal * north,
+                                 self.equilibrium.vertical])
+        shape.flags.writeable = False
+        return shape
 
     @property
     def buoy_position_enu(self) -> np.ndarray:
         """Buoy position relative to the anchor, ENU [m]."""
         return self.shape_enu[-1]
 
-    @property
+    @cached_property
     def anchor_load_enu(self) -> np.ndarray:
         """Force the cable exerts on the anchor, ENU [N]: P(0) along the tangent."""
         tension = float(self.equilibrium.tension_at_anchor)
         angle = float(self.equilibrium.angle_at_anchor)
         horizontal = tension * math.cos(angle)
-        return np.array([horizontal * math.cos(self.heading),
+        load = np.array([horizontal * math.cos(self.heading),
                          horizontal * math.sin(self.heading), tension * math.sin(angle)])
+        load.flags.writeable = False
+        return load
 
     @property
     def lock_in(self) -> tuple[SheddingAssessment, ...]:

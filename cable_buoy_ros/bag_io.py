@@ -563,10 +563,7 @@ class BagWriter:
             topic, msgtype, typestore=_typestore(), serialization_format="cdr",
             offered_qos_profiles=profiles)
 
-    def write(self, topic: str, timestamp: int, msg: Any) -> None:
-        """Write a message object or its CDR bytes at ``timestamp`` [ns]."""
-        if self._writer is None:
-            raise BagError("bag is not open for writing", path=self.path)
+    def _connection(self, topic: str):
         conn = self._conns.get(topic)  # the fully-qualified name, as a replay writes it
         if conn is None:
             try:
@@ -574,6 +571,13 @@ class BagWriter:
             except KeyError:
                 raise BagError(f"topic {fq_topic(topic)} was not added",
                                path=self.path) from None
+        return conn
+
+    def write(self, topic: str, timestamp: int, msg: Any) -> None:
+        """Write a message object or its CDR bytes at ``timestamp`` [ns]."""
+        if self._writer is None:
+            raise BagError("bag is not open for writing", path=self.path)
+        conn = self._connection(topic)
         data = msg if isinstance(msg, (bytes, bytearray, memoryview)) else serialize(msg)
         self._writer.write(conn, int(timestamp), data)
         self.count += 1
@@ -588,16 +592,8 @@ class BagWriter:
         """
         if self._writer is None:
             raise BagError("bag is not open for writing", path=self.path)
-        rows = []
-        for topic, timestamp, data in records:
-            conn = self._conns.get(topic)
-            if conn is None:
-                try:
-                    conn = self._conns[fq_topic(topic)]
-                except KeyError:
-                    raise BagError(f"topic {fq_topic(topic)} was not added",
-                                   path=self.path) from None
-            rows.append((conn.id, int(timestamp), data))
+        rows = [(self._connection(topic).id, int(timestamp), data)
+                for topic, timestamp, data in records]
         if not rows:
             return
         writer = self._writer

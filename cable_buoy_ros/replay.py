@@ -66,7 +66,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Callable
 
-from . import cdr, messages
+from . import cdr
 from .bag_io import (BagError, BagReader, BagWriter, STORAGE_FORMATS, atomic_path, fq_topic,
                      qos_latched)
 from .monitor import Monitor, split_node_parameters, validate_frame_id

@@ -26,7 +26,8 @@ Outputs (all built from one :class:`~cable_buoy_ros.physics.Analysis`):
 Every stamped output carries the stamp of the input current its analysis is
 for (``stamp_ns`` arguments); the node stamps diagnostics with its clock.
 
-Input: :func:`current_from_twist` (TwistStamped -> east, north, stamp); the
+Input: :func:`current_from_cdr` (serialized TwistStamped -> east, north, stamp;
+the node and the replay) and :func:`current_from_twist` (a message object); the
 ``buoy_parameters`` YAML is parsed by
 :func:`cable_buoy_ros.params_file.parameters_from_yaml` (through
 :meth:`cable_buoy_ros.monitor.Monitor.update_parameters_message`).
@@ -46,7 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
+from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion, TwistStamped
 from nav_msgs.msg import Path
 from std_msgs.msg import ColorRGBA, Float64MultiArray, Header, MultiArrayDimension
 from visualization_msgs.msg import Marker, MarkerArray
@@ -55,7 +56,8 @@ from visualization_msgs.msg import Marker, MarkerArray
 # defined in cdr.py (no rclpy there), so that these messages and the replay's CDR bytes
 # are computed by the same functions.
 from .cdr import (DEFAULT_LINE_WIDTH, EQUILIBRIUM_FIELDS, EQUILIBRIUM_LABEL, IN_PLANE_LABEL,
-                  OUT_OF_PLANE_LABEL, direction_quaternions, equilibrium_values,
+                  OUT_OF_PLANE_LABEL, decode_twist_stamped, direction_quaternions,
+                  equilibrium_values,
                   marker_label_text, tangent_quaternions, tension_at_points,
                   tension_color_map, tension_colors)
 
@@ -67,6 +69,7 @@ __all__ = [
     "stamp_to_ns",
     "ns_to_stamp",
     "current_from_twist",
+    "current_from_cdr",
     "frequencies_message",
     "equilibrium_values",
     "equilibrium_message",
@@ -120,6 +123,25 @@ def current_from_twist(msg) -> tuple[float, float, int]:
     Values are passed through unvalidated (NaN included): the monitor decides.
     """
     return float(msg.twist.linear.x), float(msg.twist.linear.y), stamp_to_ns(msg.header.stamp)
+
+
+def current_from_cdr(data: bytes) -> tuple[float, float, int]:
+    """Serialized TwistStamped -> (east, north, stamp_ns), as the node and the replay read it.
+
+    :func:`cable_buoy_ros.cdr.decode_twist_stamped` reads plain CDR, what the ROS 2
+    middlewares write, 40x faster than rclpy; any other encapsulation rclpy accepts
+    (Fast CDR also reads some option flags) goes through ``rclpy.serialization``.
+    Raises ValueError (the plain-CDR reason) when neither can read it.
+    """
+    try:
+        return decode_twist_stamped(data)
+    except ValueError as plain_cdr_error:
+        from rclpy.serialization import deserialize_message
+        try:
+            msg = deserialize_message(data, TwistStamped)
+        except Exception:  # rclpy raises RCLError / RuntimeError on bad CDR
+            raise plain_cdr_error from None
+        return current_from_twist(msg)
 
 
 # --------------------------------------------------------------- outputs

@@ -7,8 +7,9 @@ Run::
 
 The node is a thin adapter: :class:`cable_buoy_ros.monitor.Monitor` decides
 everything (validation, deadband, hysteresis, staleness, diagnostic content)
-and :mod:`cable_buoy_ros.cdr` decodes the current and serializes the outputs
-(the same bytes the offline replay writes); this module wires them to topics,
+and :func:`cable_buoy_ros.messages.current_from_cdr` reads the current and
+:mod:`cable_buoy_ros.cdr` serializes the outputs, as in the offline replay (the
+same bytes); this module wires them to topics,
 parameters, timers and the executor.
 
 Topics (relative to the node's namespace; ``~`` = ``<ns>/mooring_monitor``)
@@ -90,7 +91,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from std_msgs.msg import Float64MultiArray, String
 from visualization_msgs.msg import MarkerArray
 
-from cable_buoy_ros import cdr
+from cable_buoy_ros import cdr, messages
 from cable_buoy_ros.monitor import OPTION_SPECS, Monitor, split_node_parameters, validate_frame_id
 from cable_buoy_ros.physics import PARAMETER_SPECS, InfeasibleSystemError, ParameterError
 
@@ -192,7 +193,7 @@ class MooringMonitorNode(Node):
                                                       LATCHED_QOS)
 
         self._guard = self.create_guard_condition(self._process_latest_current)
-        # raw: decoded by cdr.decode_twist_stamped, as the offline replay decodes a bag
+        # raw: decoded by messages.current_from_cdr, as the offline replay decodes a bag
         self.create_subscription(TwistStamped, "current", self._on_current, CURRENT_QOS,
                                  raw=True)
         self.create_subscription(String, "buoy_parameters", self._on_buoy_parameters,
@@ -304,8 +305,14 @@ class MooringMonitorNode(Node):
         if msg is None:
             return
         received_ns = self._latest_received_ns
-        update, diagnostics_due = self.monitor.receive_current(
-            *cdr.decode_twist_stamped(msg), received_ns)
+        try:
+            east, north, stamp_ns = messages.current_from_cdr(msg)
+        except ValueError as exc:  # not from a ROS 2 middleware: rclpy cannot read it either
+            if self._throttle("undecodable", ERROR_LOG_PERIOD):
+                self.get_logger().error(f"current message unreadable: {exc}")
+            return
+        update, diagnostics_due = self.monitor.receive_current(east, north, stamp_ns,
+                                                               received_ns)
         if update is not None:
             self._handle_update(update)
         elif diagnostics_due:  # within the deadband, but it ends a problem

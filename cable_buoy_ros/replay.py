@@ -66,7 +66,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Callable
 
-from . import cdr
+from . import cdr, messages
 from .bag_io import (BagError, BagReader, BagWriter, STORAGE_FORMATS, atomic_path, fq_topic,
                      qos_latched)
 from .monitor import Monitor, split_node_parameters, validate_frame_id
@@ -479,7 +479,7 @@ def _decode_input(bag_msg, current_topic: str, path: Path):
     if bag_msg.topic != current_topic:
         return bag_msg.decode(str(path)).data
     try:
-        return cdr.decode_twist_stamped(bag_msg.data)
+        return messages.current_from_cdr(bag_msg.data)
     except ValueError as exc:
         raise BagError(f"corrupt message: cannot deserialize {bag_msg.msgtype}: {exc}",
                        path=path, topic=bag_msg.topic, offset=bag_msg.offset,

@@ -410,6 +410,22 @@ def test_decode_twist_stamped_rejects_malformed_data():
             rclpy_current(corrupt)
 
 
+def test_current_from_cdr_reads_what_rclpy_reads_and_nothing_else():
+    """The node's and the replay's reader: plain CDR by cdr, the encapsulation flags Fast
+    CDR also accepts by rclpy, the same values either way; unreadable data: ValueError."""
+    msg = twist_message(np.random.default_rng(8), "enu", 7)
+    data = serialize_message(msg)
+    expected = messages.current_from_twist(msg)
+    assert messages.current_from_cdr(data) == expected
+    assert messages.current_from_cdr(big_endian_twist(msg)) == expected
+    for kind in (b"\x00\x03", b"\x00\x07"):  # rejected by cdr, read by rclpy
+        assert rclpy_current(kind + data[2:]) == expected
+        assert messages.current_from_cdr(kind + data[2:]) == expected
+    for bad in (b"\x00\x11" + data[2:], data[:20], b""):
+        with pytest.raises(ValueError):
+            messages.current_from_cdr(bad)
+
+
 def test_cdr_does_not_import_rclpy():
     code = ("import sys, cable_buoy_ros.cdr; "
             "sys.exit(1 if any(m == 'rclpy' or m.startswith('rclpy.') for m in sys.modules) "

@@ -73,8 +73,9 @@ from .monitor import Monitor, split_node_parameters, validate_frame_id
 from . import physics
 from .physics import InfeasibleSystemError, ParameterError
 
-__all__ = ["ReplayConfig", "ReplayResult", "Replayer", "replay_bag", "config_from_params_file",
-           "output_topics", "CURRENT_TYPE", "PARAMS_TYPE", "CSV_COLUMNS_BASE"]
+__all__ = ["ReplayConfig", "ReplayResult", "Replayer", "BatchedAnalyze", "replay_bag",
+           "config_from_params_file", "output_topics", "CURRENT_TYPE", "PARAMS_TYPE",
+           "CSV_COLUMNS_BASE", "CHUNK_MESSAGES"]
 
 CURRENT_TYPE = "geometry_msgs/msg/TwistStamped"
 PARAMS_TYPE = "std_msgs/msg/String"

@@ -130,20 +130,10 @@ def equilibrium_values(analysis, stamp_ns: int) -> tuple[float, ...]:
     -------
     tuple of float
     """
-    return _equilibrium_row(analysis, stamp_ns, analysis.buoy_position_enu,
-                            analysis.weight_ratio)
-
-
-def _equilibrium_row(analysis, stamp_ns: int, buoy, weight_ratio: float) -> tuple[float, ...]:
-    """:func:`equilibrium_values`, with the two values that cost most given by the caller.
-
-    ``buoy`` is ``analysis.buoy_position_enu`` (computed from the whole cable
-    shape) and ``weight_ratio`` ``analysis.weight_ratio`` (a property of the
-    system, recomputed on every access).
-    """
     eq = analysis.equilibrium
     cf = analysis.closed_form
     modal = analysis.modal
+    buoy = analysis.buoy_position_enu
     load = analysis.anchor_load_enu
     sec, nanosec = divmod(int(stamp_ns), _NS)
     return (
@@ -154,7 +144,7 @@ def _equilibrium_row(analysis, stamp_ns: int, buoy, weight_ratio: float) -> tupl
         float(eq.angle_at_buoy), float(eq.angle_at_anchor),
         float(buoy[0]), float(buoy[1]), float(buoy[2]),
         float(load[0]), float(load[1]), float(load[2]),
-        float(weight_ratio), float(modal.mass_ratio),
+        float(analysis.weight_ratio), float(modal.mass_ratio),
         float(modal.lambda_over_pi), float(modal.strain),
         float(cf.angle_deviation), float(cf.tension_deviation),
         1.0 if cf.valid else 0.0,
@@ -884,19 +874,13 @@ def analysis_outputs(analyses: Sequence, stamps_ns: Sequence[int], frame_id: str
         key = (len(shape), len(analysis.in_plane_hz), len(analysis.out_of_plane_hz))
         groups.setdefault(key, []).append(index)
     outputs: list[AnalysisCdr | None] = [None] * count
-    weight_ratios: dict[int, float] = {}   # by id(system): analyses mostly share one system
     for (point_count, _, _), members in groups.items():
         batch = [analyses[i] for i in members]
         stamps = [int(stamps_ns[i]) for i in members]
         # (np.array of a list of equal arrays is twice as fast as np.stack)
         points = np.array([shapes[i] for i in members], dtype=float)
         buoy = points[:, -1]
-        eq_values = []
-        for analysis, stamp, buoy_enu in zip(batch, stamps, buoy.tolist()):
-            weight_ratio = weight_ratios.get(id(analysis.system))
-            if weight_ratio is None:
-                weight_ratio = weight_ratios[id(analysis.system)] = analysis.weight_ratio
-            eq_values.append(_equilibrium_row(analysis, stamp, buoy_enu, weight_ratio))
+        eq_values = [equilibrium_values(a, stamp) for a, stamp in zip(batch, stamps)]
         tension = np.array([tension_at_points(a.equilibrium.tension, point_count)
                             for a in batch])
         in_plane = np.array([a.in_plane_hz for a in batch], dtype=float)

@@ -57,9 +57,8 @@ from visualization_msgs.msg import Marker, MarkerArray
 # are computed by the same functions.
 from .cdr import (DEFAULT_LINE_WIDTH, EQUILIBRIUM_FIELDS, EQUILIBRIUM_LABEL, IN_PLANE_LABEL,
                   OUT_OF_PLANE_LABEL, decode_twist_stamped, direction_quaternions,
-                  equilibrium_values,
-                  marker_label_text, tangent_quaternions, tension_at_points,
-                  tension_color_map, tension_colors)
+                  equilibrium_values, marker_label_text, tangent_quaternions,
+                  tension_at_points, tension_color_map, tension_colors)
 
 __all__ = [
     "EQUILIBRIUM_FIELDS",

@@ -86,8 +86,6 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping
 
-import numpy as np
-
 from cable_buoy_ros import physics
 from cable_buoy_ros.params_file import parameters_from_yaml
 from cable_buoy_ros.physics import (
@@ -324,8 +322,7 @@ def _fmt(value: float) -> str:
 
 
 def _fmt_list(values) -> str:
-    return ", ".join(["%.6g" % v for v in np.asarray(values, dtype=float).tolist()])
-
+    return ", ".join(_fmt(v) for v in values)
 
 
 def _describe_assessment(a) -> str:
@@ -378,8 +375,10 @@ class Monitor:
         self._parameter_error: str | None = None
         self._analysis_error: str | None = None
         self._viv = VivHysteresis(viv_margin, viv_clear_after)
+        # status text, kept with the objects it was built from (see _configuration_values)
+        self._configuration_text: tuple | None = None
+        self._analysis_text: tuple | None = None
         # counters
-        self._text_cache: dict[str, tuple] = {}
         self.counts = {"analyses": 0, "infeasible": 0, "deadband_skipped": 0,
                        "currents_rejected": 0, "parameters_rejected": 0,
                        "parameter_updates": 0}
@@ -654,20 +653,20 @@ class Monitor:
     # mutated).
     def _configuration_values(self) -> tuple[tuple[str, str], ...]:
         key = (self._options, self._system, self._settings)
-        cached = self._text_cache.get("configuration")
+        cached = self._configuration_text
         if cached is None or any(a is not b for a, b in zip(cached[0], key)):
             text = (("stale_timeout [s]", _fmt(self.stale_timeout)),
                     ("deadband [m/s]", _fmt(self.deadband)),
                     ("model", self._settings.model),
                     ("mode count", str(self._settings.mode_count)),
                     ("weight ratio R_w", _fmt(self._system.weight_ratio)))
-            cached = self._text_cache["configuration"] = (key, text)
+            cached = self._configuration_text = (key, text)
         return cached[1]
 
     def _analysis_values(self) -> tuple[tuple[tuple[str, str], ...], dict[int, str]]:
         """Key/values of the last good analysis, and its shedding descriptions by id."""
         a = self._analysis
-        cached = self._text_cache.get("analysis")
+        cached = self._analysis_text
         if cached is not None and cached[0] is a:
             return cached[1], cached[2]
         if a is None:
@@ -689,5 +688,5 @@ class Monitor:
                 ("out-of-plane [Hz]", _fmt_list(a.out_of_plane_hz)),
                 ("closed form valid", "true" if a.closed_form.valid else "false"),
             ) + tuple((f"VIV {s.source} {s.direction}", described[id(s)]) for s in a.shedding)
-        self._text_cache["analysis"] = (a, text, described)
+        self._analysis_text = (a, text, described)
         return text, described

@@ -66,11 +66,10 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Callable
 
-from . import cdr, messages
+from . import cdr, messages, physics
 from .bag_io import (BagError, BagReader, BagWriter, STORAGE_FORMATS, atomic_path, fq_topic,
                      qos_latched)
 from .monitor import Monitor, split_node_parameters, validate_frame_id
-from . import physics
 from .physics import InfeasibleSystemError, ParameterError
 
 __all__ = ["ReplayConfig", "ReplayResult", "Replayer", "BatchedAnalyze", "replay_bag",
@@ -177,8 +176,6 @@ class BatchedAnalyze:
     def __init__(self) -> None:
         self._for: tuple | None = None
         self._ready: dict[tuple[float, float], Any] = {}
-        self.batched = 0
-        self.single = 0
 
     def prepare(self, system, settings, currents: list[tuple[float, float]]) -> None:
         self._for = (system, settings)
@@ -196,9 +193,7 @@ class BatchedAnalyze:
         if self._for is not None and system is self._for[0] and settings is self._for[1]:
             found = self._ready.get((east, north))
             if found is not None:
-                self.batched += 1
                 return found
-        self.single += 1
         return physics.analyze(system, east, north, settings)
 
 
@@ -543,15 +538,14 @@ def replay_bag(in_bag: str | os.PathLike, out_bag: str | os.PathLike | None,
                 for start, stop in _current_runs(chunk, cur_topic):
                     # currents up to the next buoy_parameters message share its parameters
                     replayer.prepare([v[:2] for v in values[start:stop]])
-                    for bag_msg, value in zip(chunk[start:stop], values[start:stop]):
+                    for index in range(start, min(stop + 1, len(chunk))):
+                        bag_msg = chunk[index]
                         if copy:
                             replayer.copy_input(bag_msg.topic, bag_msg.timestamp, bag_msg.data)
-                        replayer.on_current(*value, bag_msg.timestamp)
-                    if stop < len(chunk):
-                        bag_msg = chunk[stop]
-                        if copy:
-                            replayer.copy_input(bag_msg.topic, bag_msg.timestamp, bag_msg.data)
-                        replayer.on_parameters(values[stop], bag_msg.timestamp)
+                        if index < stop:
+                            replayer.on_current(*values[index], bag_msg.timestamp)
+                        else:  # the buoy_parameters message that ends the run
+                            replayer.on_parameters(values[index], bag_msg.timestamp)
                 for bag_msg in chunk:
                     in_counts[bag_msg.topic] += 1
                 published = replayer.drain()

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields, replace
+from functools import cached_property
 from typing import Any, Mapping
 
 __all__ = [
@@ -257,7 +258,9 @@ class SystemParameters:
         """B - W [N]."""
         return self.buoyancy - self.buoy_weight
 
-    @property
+    # The two ratios are read for every analysis and status: computed once per system
+    # (the instance is frozen, so they cannot go stale).
+    @cached_property
     def weight_ratio(self) -> float:
         """R_w = (B - W) / (m_e g L), eq (21)."""
         return self.net_buoyancy / (self.cable_wet_weight_per_length * self.cable.length)
@@ -268,7 +271,7 @@ class SystemParameters:
         return self.buoy.mass + self.buoy.added_mass_coefficient * self.water_density \
             * self.buoy_displaced_volume
 
-    @property
+    @cached_property
     def mass_ratio(self) -> float:
         """z_1 = M' / (m' L), buoy to cable virtual mass (after eq 30)."""
         return self.buoy_virtual_mass / (self.cable_virtual_mass_per_length * self.cable.length)

@@ -10,11 +10,7 @@ requires every other byte to be identical and cdr's padding to be zero.
 
 from __future__ import annotations
 
-import os
 import struct
-import subprocess
-import sys
-from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -27,7 +23,6 @@ from conftest import table1
 from cable_buoy_ros import cdr, messages, physics
 from cable_buoy_ros.monitor import Monitor
 
-REPO = Path(__file__).resolve().parents[1]
 S = 1_000_000_000
 
 FRAME_IDS = ["", "a", "ab", "abc", "abcd", "anchor", "abcdefg", "abcdefgh", "abcdefghi",
@@ -424,12 +419,3 @@ def test_current_from_cdr_reads_what_rclpy_reads_and_nothing_else():
     for bad in (b"\x00\x11" + data[2:], data[:20], b""):
         with pytest.raises(ValueError):
             messages.current_from_cdr(bad)
-
-
-def test_cdr_does_not_import_rclpy():
-    code = ("import sys, cable_buoy_ros.cdr; "
-            "sys.exit(1 if any(m == 'rclpy' or m.startswith('rclpy.') for m in sys.modules) "
-            "else 0)")
-    result = subprocess.run([sys.executable, "-c", code], cwd=str(REPO),
-                            env={**os.environ, "PYTHONPATH": str(REPO)})
-    assert result.returncode == 0

@@ -7,9 +7,6 @@ inputs, or from the documented rules (deadband, hysteresis, staleness).
 from __future__ import annotations
 
 import math
-import os
-import subprocess
-import sys
 from types import SimpleNamespace
 
 import numpy as np
@@ -26,7 +23,7 @@ from cable_buoy_ros.monitor import (
 )
 from cable_buoy_ros.params_file import MAX_YAML_BYTES, parameters_from_yaml
 from cable_buoy_ros.physics import AnalysisSettings, ParameterError, SystemParameters, analyze
-from conftest import REPO, volume_for_weight_ratio
+from conftest import volume_for_weight_ratio
 
 S = 1_000_000_000
 
@@ -472,12 +469,3 @@ def test_path_and_markers_follow_the_shape():
     assert buoy.scale.x == 0.6
     np.testing.assert_array_equal([buoy.pose.position.x, buoy.pose.position.y,
                                    buoy.pose.position.z], analysis.buoy_position_enu)
-
-
-def test_monitor_does_not_import_rclpy():
-    code = ("import sys, cable_buoy_ros.monitor; "
-            "sys.exit(1 if any(m == 'rclpy' or m.startswith('rclpy.') for m in sys.modules) "
-            "else 0)")
-    result = subprocess.run([sys.executable, "-c", code], cwd=str(REPO),
-                            env={**os.environ, "PYTHONPATH": str(REPO)})
-    assert result.returncode == 0

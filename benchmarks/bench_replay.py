@@ -1,14 +1,14 @@
 """Offline replay throughput and memory: ``cable-buoy replay`` on a 24 h, 1 Hz record.
 
     python benchmarks/bench_replay.py [--hours 24] [--models taut variable_tension]
-                                      [--limit N] [--profile] [--json FILE]
+                                      [--limit N] [--csv-only] [--profile] [--json FILE]
 
 For each frequency model it writes a synthetic record (make-sample-bag, mcap),
 replays it into an output bag (the full node output, as the CLI does) and
 reports messages/s, wall time, and the peak memory of the replay (tracemalloc
 peak of Python allocations during the run, and the process's ru_maxrss
-increase).  A second pass with no output bag (computation only) separates the
-cost of writing.  ``--profile`` prints where the time goes per message
+increase).  ``--csv-only`` adds a pass that writes only the CSV table
+(``cable-buoy replay IN_BAG --csv FILE``: the node's messages are not built).  ``--profile`` prints where the time goes per message
 (cProfile, so inflated): reading, decoding, the batched physics, the
 monitor's decisions and status, serializing (cdr) and writing.
 
@@ -56,18 +56,19 @@ def _limited_bag(src: Path, dst: Path, limit: int) -> Path:
     return dst
 
 
-def run(model: str, bag: Path, workdir: Path, profile: bool, compute_only: bool = False,
+def run(model: str, bag: Path, workdir: Path, profile: bool, csv_only: bool = False,
         trace: int = 0) -> dict:
     config = config_from_params_file(REPO / "config" / "table1.yaml")
     config.parameters["modes.model"] = model
     out = {}
-    passes = [("with_output_bag", workdir / f"out_{model}")]
-    if compute_only:
-        passes.append(("compute_only", None))
-    for label, out_bag in passes:
+    passes = [("with_output_bag", workdir / f"out_{model}", None)]
+    if csv_only:
+        passes.append(("csv_only", None, workdir / f"out_{model}.csv"))
+    for label, out_bag, csv_path in passes:
         rss0 = _maxrss_kib()
         t0 = time.perf_counter()
-        result = replay_bag(bag, out_bag, config, progress=False, overwrite=True)
+        result = replay_bag(bag, out_bag, config, csv_path=csv_path, progress=False,
+                            overwrite=True)
         seconds = time.perf_counter() - t0
         out[label] = {
             "messages": result.messages_read,
@@ -128,8 +129,8 @@ def main(argv=None) -> int:
     parser.add_argument("--limit", type=int, default=0,
                         help="replay only the first N messages (0 = all)")
     parser.add_argument("--profile", action="store_true")
-    parser.add_argument("--compute-only", action="store_true",
-                        help="also time a pass without output bag")
+    parser.add_argument("--csv-only", action="store_true",
+                        help="also time a replay that writes only the CSV table")
     parser.add_argument("--tracemalloc", type=int, default=0, metavar="N",
                         help="also measure Python allocation peak on the first N messages")
     parser.add_argument("--json", help="write the results here")
@@ -149,15 +150,16 @@ def main(argv=None) -> int:
               f"generated in {generation:.1f} s" + (f"; replaying the first {args.limit}"
                                                     if args.limit else ""))
         for model in args.models:
-            r = run(model, bag, workdir, args.profile, args.compute_only, args.tracemalloc)
+            r = run(model, bag, workdir, args.profile, args.csv_only, args.tracemalloc)
             results["models"][model] = r
             w = r["with_output_bag"]
             print(f"{model:17s} {w['messages_per_s']:9.0f} msg/s with output bag "
                   f"({w['seconds']:.1f} s, {w['output_bag_mib']} MiB out); analyses "
                   f"{w['analyses']}, deadband {w['deadband_skipped']}; maxrss "
                   f"{w['maxrss_mib']} MiB (+{w['maxrss_increase_mib']} MiB during the run)")
-            if "compute_only" in r:
-                print(f"{'':17s} {r['compute_only']['messages_per_s']:9.0f} msg/s compute only")
+            if "csv_only" in r:
+                print(f"{'':17s} {r['csv_only']['messages_per_s']:9.0f} msg/s CSV only "
+                      f"({r['csv_only']['seconds']:.1f} s)")
             if "tracemalloc_peak_mib" in r:
                 t = r["tracemalloc_peak_mib"]
                 print(f"{'':17s} tracemalloc peak {t['peak_mib']} MiB over {t['messages']} "

@@ -90,6 +90,8 @@ def _make_sample_bag(args) -> int:
 def _replay(args) -> int:
     from .replay import config_from_params_file, replay_bag
 
+    if args.out_bag is None and args.csv is None:
+        raise BagError("nothing to write: give OUT_BAG, --csv FILE or both")
     config = config_from_params_file(args.params, current_topic=args.current_topic,
                                      parameters_topic=args.parameters_topic)
     for name in config.ignored:
@@ -99,9 +101,9 @@ def _replay(args) -> int:
                         storage=args.storage, progress=args.progress, overwrite=args.force,
                         compress=args.compress)
     outcomes = ", ".join(f"{k} {v}" for k, v in sorted(result.outcomes.items()))
+    written = ", ".join(str(path) for path in (args.out_bag, args.csv) if path is not None)
     print(f"replayed {result.messages_read} messages ({outcomes}) in {result.seconds:.1f} s "
-          f"({result.rate:.0f} msg/s) -> {args.out_bag}"
-          + (f", {args.csv}" if args.csv else ""))
+          f"({result.rate:.0f} msg/s) -> {written}")
     return 0
 
 
@@ -144,11 +146,15 @@ def register(subparsers) -> None:
     p = subparsers.add_parser(
         "replay", help="run a recorded bag offline through the node's computation",
         description="Feed every /current and /buoy_parameters message of IN_BAG to the "
-                    "node's logic and write what the node publishes into OUT_BAG.")
+                    "node's logic and write what the node publishes into OUT_BAG, and/or "
+                    "a CSV time series (with --csv alone the node's messages are not built: "
+                    "about twice as fast).")
     p.add_argument("in_bag", help="input bag (directory, .db3 or .mcap)")
-    p.add_argument("out_bag", help="output bag directory (must not exist unless --force)")
+    p.add_argument("out_bag", nargs="?",
+                   help="output bag directory (must not exist unless --force); "
+                        "may be left out with --csv")
     p.add_argument("--params", help="ROS params file of the node (default: Table 1 defaults)")
-    p.add_argument("--csv", help="also write a CSV time series here")
+    p.add_argument("--csv", help="write a CSV time series here")
     p.add_argument("--storage", choices=STORAGE_FORMATS,
                    help="output storage (default: that of the input)")
     p.add_argument("--compress", action="store_true",

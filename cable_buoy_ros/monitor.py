@@ -592,6 +592,14 @@ class Monitor:
             return True
         return (int(now_ns) - self._received_ns) > self.stale_timeout * _NS
 
+    def level(self, now_ns: int) -> Level:
+        """The level of :meth:`status` at ``now_ns``, without building its text (the CSV's)."""
+        if self.is_stale(now_ns):
+            return Level.STALE
+        if self._current_error or self._parameter_error or self._analysis_error:
+            return Level.ERROR
+        return Level.WARN if self._viv.active else Level.OK
+
     def status(self, now_ns: int) -> Status:
         """The diagnostic status at node-clock time ``now_ns``."""
         now_ns = int(now_ns)
@@ -614,7 +622,7 @@ class Monitor:
             else:
                 detail = f"clearing ({viv.quiet_count}/{viv.clear_after} quiet analyses)"
             conditions.append((Level.WARN, f"VIV: {detail}"))
-        level = max((lvl for lvl, _ in conditions), default=Level.OK)
+        level = self.level(now_ns)
         if level == Level.OK:
             message = "OK"
         else:

@@ -205,12 +205,18 @@ class Replayer:
     the last drain as ``(topic, timestamp_ns, cdr_bytes)`` in the node's
     publication order.  The five analysis outputs of all updates between two
     drains are serialized in one batch (:func:`cdr.analysis_outputs`).
-    ``row(dict)`` (optional) receives CSV rows.
+    ``row`` (optional) receives ``(monitor, now_ns, cause, outcome, east,
+    north, update)`` after every current and parameter re-analysis (the CSV's
+    rows).  With ``publish=False`` the
+    publications are counted (:attr:`published`) but neither built nor
+    serialized: a CSV-only replay does not pay for output nobody reads.
     """
 
-    def __init__(self, config: ReplayConfig, row: Callable[[dict], None] | None = None) -> None:
+    def __init__(self, config: ReplayConfig, row: Callable[[dict], None] | None = None,
+                 publish: bool = True) -> None:
         self.config = config
         self.row = row
+        self.publish = publish
         self.analyze = BatchedAnalyze()
         try:
             validate_frame_id(config.frame_id)
@@ -224,12 +230,16 @@ class Replayer:
         self._last_input_ns: int | None = None
         self._outbox: list[tuple[str | None, int, Any]] = []
         self.outcomes: dict[str, int] = {}
+        self.published: dict[str, int] = dict.fromkeys(topics, 0)
 
     # --------------------------------------------------------------- helpers
     def _count(self, key: str) -> None:
         self.outcomes[key] = self.outcomes.get(key, 0) + 1
 
     def _diagnostics(self, now_ns: int) -> None:
+        self.published[self.t_diag] += 1
+        if not self.publish:
+            return
         status = self.monitor.status(now_ns)
         self._outbox.append((self.t_diag, now_ns, cdr.diagnostic_array(
             now_ns, int(status.level), self.diagnostic_name, status.message,
@@ -237,7 +247,10 @@ class Replayer:
 
     def _handle_update(self, update, now_ns: int) -> None:
         if update.ok:
-            self._outbox.append((None, now_ns, update))  # serialized at drain()
+            for topic in self.analysis_topics:
+                self.published[topic] += 1
+            if self.publish:
+                self._outbox.append((None, now_ns, update))  # serialized at drain()
         self._diagnostics(now_ns)
 
     def _timer(self, now_ns: int) -> None:
@@ -294,9 +307,8 @@ class Replayer:
             self._count(update.outcome)
             self._handle_update(update, now_ns)
         if self.row is not None:
-            self.row(self._row(now_ns, "current",
-                               "deadband" if update is None else update.outcome, east, north,
-                               update))
+            self.row(self.monitor, now_ns, "current",
+                     "deadband" if update is None else update.outcome, east, north, update)
 
     def on_parameters(self, text: str, now_ns: int) -> None:
         """A ``buoy_parameters`` message (std_msgs/String data) received at ``now_ns``."""
@@ -309,72 +321,82 @@ class Replayer:
             self._handle_update(result.update, now_ns)
             if self.row is not None:
                 east, north = result.update.current
-                self.row(self._row(now_ns, "parameters", result.update.outcome, east, north,
-                                   result.update))
+                self.row(self.monitor, now_ns, "parameters", result.update.outcome, east,
+                         north, result.update)
         else:
             self._diagnostics(now_ns)
-
-    # -------------------------------------------------------------------- csv
-    def _row(self, now_ns: int, cause: str, outcome: str, east, north, update) -> dict:
-        m = self.monitor
-        a = m.analysis
-        try:
-            e, n = float(east), float(north)
-        except (TypeError, ValueError):
-            e = n = float("nan")
-        row = {
-            "time": f"{now_ns / _NS:.9f}",
-            "time_utc": datetime.fromtimestamp(now_ns // _NS, tz=timezone.utc)
-            .strftime("%Y-%m-%dT%H:%M:%S") + f".{now_ns % _NS // 1_000_000:03d}Z",
-            "cause": cause,
-            "outcome": outcome,
-            "current_east": _g(e),
-            "current_north": _g(n),
-            "speed": _g(math.hypot(e, n)),
-            "heading_deg": _g(math.degrees(math.atan2(n, e))),
-        }
-        if a is not None:
-            eq = a.equilibrium
-            row.update({
-                "analysis_stamp": f"{m.analysis_stamp_ns / _NS:.9f}",
-                "tension_buoy": _g(eq.tension_at_buoy),
-                "tension_anchor": _g(eq.tension_at_anchor),
-                "angle_buoy_deg": _g(math.degrees(eq.angle_at_buoy)),
-                "angle_anchor_deg": _g(math.degrees(eq.angle_at_anchor)),
-            })
-            for k, v in enumerate(a.in_plane_hz, 1):
-                row[f"in_plane_hz_{k}"] = _g(v)
-            for k, v in enumerate(a.out_of_plane_hz, 1):
-                row[f"out_of_plane_hz_{k}"] = _g(v)
-        row["viv_state"] = "warning" if m.viv_active else "clear"
-        viv = getattr(update, "viv", None) if update is not None else None
-        row["viv_event"] = (viv.event or "") if viv is not None else ""
-        triggers = viv.triggers if viv is not None else ()
-        row["viv_triggers"] = ";".join(f"{t.source}:{t.direction}:{t.mode_family}:"
-                                       f"{t.nearest_mode}" for t in triggers)
-        row["status_level"] = int(m.status(now_ns).level) if cause else ""
-        return row
 
 
 def _g(value) -> str:
     return f"{float(value):.10g}"
 
 
+def _utc_text(now_ns: int) -> str:
+    return (datetime.fromtimestamp(now_ns // _NS, tz=timezone.utc).strftime("%Y-%m-%dT%H:%M:%S")
+            + f".{now_ns % _NS // 1_000_000:03d}Z")
+
+
 class _CsvSink:
-    """Streams rows to a CSV whose columns are fixed by the initial mode count."""
+    """Streams the replay's CSV: one row per current, and per parameter re-analysis.
+
+    Each row holds the input (time, cause, outcome, the measured current),
+    the published (last good) analysis and the VIV and status state after
+    it.  The columns are fixed by the initial mode count; the frequencies of
+    a later mode count are cut or left empty to fit.
+    """
 
     def __init__(self, handle: io.TextIOBase, mode_count: int) -> None:
+        self.mode_count = mode_count
         self.columns = (list(CSV_COLUMNS_BASE)
                         + [f"in_plane_hz_{k}" for k in range(1, mode_count + 1)]
                         + [f"out_of_plane_hz_{k}" for k in range(1, mode_count + 1)]
                         + ["viv_state", "viv_event", "viv_triggers", "status_level"])
-        self.writer = csv.DictWriter(handle, self.columns, extrasaction="ignore", restval="")
-        self.writer.writeheader()
+        self.writer = csv.writer(handle)
+        self.writer.writerow(self.columns)
         self.rows = 0
+        # the analysis columns repeat until the next analysis: kept with what they show
+        self._analysis_cells: tuple = (None, None, ())
 
-    def __call__(self, row: dict) -> None:
-        self.writer.writerow(row)
+    def __call__(self, monitor: Monitor, now_ns: int, cause: str, outcome: str, east, north,
+                 update) -> None:
+        try:
+            e, n = float(east), float(north)
+        except (TypeError, ValueError):
+            e = n = float("nan")
+        viv = update.viv if update is not None else None
+        triggers = viv.triggers if viv is not None else ()
+        self.writer.writerow([
+            f"{now_ns / _NS:.9f}", _utc_text(now_ns), cause, outcome, _g(e), _g(n),
+            _g(math.hypot(e, n)), _g(math.degrees(math.atan2(n, e))),
+            *self._analysis(monitor),
+            "warning" if monitor.viv_active else "clear",
+            (viv.event or "") if viv is not None else "",
+            ";".join(f"{t.source}:{t.direction}:{t.mode_family}:{t.nearest_mode}"
+                     for t in triggers),
+            int(monitor.level(now_ns))])
         self.rows += 1
+
+    def _analysis(self, monitor: Monitor) -> tuple[str, ...]:
+        analysis, stamp_ns = monitor.analysis, monitor.analysis_stamp_ns
+        cached = self._analysis_cells
+        if cached[0] is analysis and cached[1] == stamp_ns:
+            return cached[2]
+        count = self.mode_count
+        if analysis is None:
+            cells = ("",) * (5 + 2 * count)
+        else:
+            eq = analysis.equilibrium
+            cells = (f"{stamp_ns / _NS:.9f}", _g(eq.tension_at_buoy), _g(eq.tension_at_anchor),
+                     _g(math.degrees(eq.angle_at_buoy)), _g(math.degrees(eq.angle_at_anchor)),
+                     *_fitted(analysis.in_plane_hz, count),
+                     *_fitted(analysis.out_of_plane_hz, count))
+        self._analysis_cells = (analysis, stamp_ns, cells)
+        return cells
+
+
+def _fitted(frequencies, count: int) -> list[str]:
+    cells = [_g(f) for f in frequencies[:count]]
+    return cells + [""] * (count - len(cells))
 
 
 class _Progress:
@@ -489,8 +511,9 @@ def replay_bag(in_bag: str | os.PathLike, out_bag: str | os.PathLike | None,
                compress: bool = False) -> ReplayResult:
     """Replay ``in_bag`` into ``out_bag`` (and/or ``csv_path``); see the module doc.
 
-    ``out_bag=None`` only runs the computation (with ``csv_path``, or for
-    benchmarks).  Raises BagError (one line) for an unreadable, corrupt,
+    ``out_bag=None`` makes the node's decisions without building its
+    messages (with ``csv_path``, or for benchmarks); ``result.outputs`` still
+    counts what it would have published.  Raises BagError (one line) for an unreadable, corrupt,
     truncated, empty or wrong-typed bag or an invalid configuration; no
     output exists afterwards in that case.
     """
@@ -511,7 +534,6 @@ def replay_bag(in_bag: str | os.PathLike, out_bag: str | os.PathLike | None,
         total = reader.message_count(inputs)
         storage = storage or _storage_of(in_bag)
         progress_bar = _Progress(total, progress)
-        counts: dict[str, int] = {}
         in_counts = {t: 0 for t in inputs}
         n = 0
         with contextlib.ExitStack() as stack:
@@ -527,7 +549,7 @@ def replay_bag(in_bag: str | os.PathLike, out_bag: str | os.PathLike | None,
                     for topic in inputs:
                         writer.add_topic(topic, topics[topic], reader.offered_qos(topic))
 
-            replayer = Replayer(config)
+            replayer = Replayer(config, publish=writer is not None)
             if csv_path is not None:
                 tmp_csv = stack.enter_context(atomic_path(csv_path, overwrite=True))
                 csv_file = stack.enter_context(open(tmp_csv, "w", newline="", encoding="utf-8"))
@@ -548,12 +570,8 @@ def replay_bag(in_bag: str | os.PathLike, out_bag: str | os.PathLike | None,
                             replayer.on_parameters(values[index], bag_msg.timestamp)
                 for bag_msg in chunk:
                     in_counts[bag_msg.topic] += 1
-                published = replayer.drain()
-                for topic, _, _ in published:
-                    if topic not in in_counts:  # the node's outputs, not the copied inputs
-                        counts[topic] = counts.get(topic, 0) + 1
                 if writer is not None:
-                    writer.write_many(published)
+                    writer.write_many(replayer.drain())
                 if result.first_stamp_ns is None:
                     result.first_stamp_ns = chunk[0].timestamp
                 result.last_stamp_ns = chunk[-1].timestamp
@@ -566,7 +584,7 @@ def replay_bag(in_bag: str | os.PathLike, out_bag: str | os.PathLike | None,
         result.csv = None if csv_path is None else str(csv_path)
     result.inputs = in_counts
     result.outcomes = dict(replayer.outcomes)
-    result.outputs = counts
+    result.outputs = {topic: count for topic, count in replayer.published.items() if count}
     result.monitor_counts = dict(replayer.monitor.counts)
     result.messages_read = n
     result.seconds = time.monotonic() - started

@@ -300,6 +300,7 @@ def test_other_user_errors_exit_2(bags, tmp_path):
         (["plot", tmp_path / "nothing", "--out", tmp_path / "x.png"], "no such"),
         (["plot", bags["mcap"], "--out", tmp_path / "x.png"], "not an output bag"),
         (["make-sample-bag", tmp_path / "s", "--hours", "-1"], "positive"),
+        (["replay", bags["mcap"]], "nothing to write"),
     ]
     for args, text in cases:
         result = run_cli(*args)
@@ -331,6 +332,27 @@ def test_ctrl_c_leaves_nothing_behind(tmp_path):
     assert process.returncode == 130, stderr
     assert "Traceback" not in stderr
     assert list(out_dir.iterdir()) == []
+
+
+def test_csv_without_output_bag_is_the_same_csv(bags, replayed, tmp_path):
+    """A CSV-only replay skips building the node's messages, and nothing else: same rows,
+    same counts of what the node would have published."""
+    _, csv_path, _ = replayed
+    with_bag = replay_bag(bags["sqlite3"], tmp_path / "bag", config_from_params_file(PARAMS),
+                          csv_path=tmp_path / "with_bag.csv")
+    csv_only = replay_bag(bags["sqlite3"], None, config_from_params_file(PARAMS),
+                          csv_path=tmp_path / "only.csv")
+    cli = run_cli("replay", bags["sqlite3"], "--params", PARAMS, "--csv", tmp_path / "cli.csv")
+    assert cli.returncode == 0, cli.stderr
+    assert (tmp_path / "cli.csv").read_bytes() == csv_path.read_bytes()
+    assert (tmp_path / "only.csv").read_bytes() == (tmp_path / "with_bag.csv").read_bytes() \
+        == csv_path.read_bytes()
+    assert csv_only.outputs == with_bag.outputs
+    with BagReader(tmp_path / "bag") as reader:
+        assert with_bag.outputs == {topic: reader.message_count([topic])
+                                    for topic in output_topics()}
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bag", "cli.csv", "only.csv",
+                                                          "with_bag.csv"]
 
 
 def test_chunks_and_batched_analyses_change_nothing(bags, tmp_path, monkeypatch):

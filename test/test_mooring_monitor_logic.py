@@ -233,6 +233,29 @@ def test_levels_merge_like_diagnostic_updater():
     assert monitor.status(1 * S).message.startswith("current rejected")
 
 
+def test_level_is_that_of_the_most_severe_condition_in_the_message():
+    """Monitor.level (the CSV's status level) is the level of the status it describes."""
+    monitor = Monitor(options={"stale_timeout": 1.0})
+    seen = []
+
+    def check(now_ns, first_words):
+        status = monitor.status(now_ns)
+        assert monitor.level(now_ns) == status.level
+        assert status.message.startswith(first_words), status.message
+        seen.append(status.level)
+
+    check(0, "no current received yet")
+    monitor.update_current(0.5, 0.0, 1 * S)
+    check(1 * S, "OK")
+    monitor.update_current(math.nan, 0.0, 2 * S)
+    check(2 * S, "current rejected")
+    check(5 * S, "no current for")
+    monitor.update_current(0.5, 0.0, 6 * S)
+    monitor.update_parameters({"buoy.mass": -1.0})
+    check(6 * S, "buoy_parameters rejected")
+    assert seen == [Level.STALE, Level.OK, Level.ERROR, Level.STALE, Level.ERROR]
+
+
 def test_status_values_are_ordered_and_complete():
     monitor = Monitor()
     update = monitor.update_current(0.5, 0.5, 3 * S)

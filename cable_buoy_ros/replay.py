@@ -66,6 +66,8 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Callable
 
+import numpy as np
+
 from . import cdr, messages, physics
 from .bag_io import (BagError, BagReader, BagWriter, STORAGE_FORMATS, atomic_path, fq_topic,
                      qos_latched)
@@ -327,8 +329,7 @@ class Replayer:
             self._diagnostics(now_ns)
 
 
-def _g(value) -> str:
-    return f"{float(value):.10g}"
+_g = "%.10g".__mod__   # a float's CSV text; bound, so a row's numbers cost no Python calls
 
 
 def _utc_text(now_ns: int) -> str:
@@ -366,8 +367,8 @@ class _CsvSink:
         viv = update.viv if update is not None else None
         triggers = viv.triggers if viv is not None else ()
         self.writer.writerow([
-            f"{now_ns / _NS:.9f}", _utc_text(now_ns), cause, outcome, _g(e), _g(n),
-            _g(math.hypot(e, n)), _g(math.degrees(math.atan2(n, e))),
+            f"{now_ns / _NS:.9f}", _utc_text(now_ns), cause, outcome,
+            *map(_g, (e, n, math.hypot(e, n), math.degrees(math.atan2(n, e)))),
             *self._analysis(monitor),
             "warning" if monitor.viv_active else "clear",
             (viv.event or "") if viv is not None else "",
@@ -386,8 +387,9 @@ class _CsvSink:
             cells = ("",) * (5 + 2 * count)
         else:
             eq = analysis.equilibrium
-            cells = (f"{stamp_ns / _NS:.9f}", _g(eq.tension_at_buoy), _g(eq.tension_at_anchor),
-                     _g(math.degrees(eq.angle_at_buoy)), _g(math.degrees(eq.angle_at_anchor)),
+            numbers = (float(eq.tension_at_buoy), float(eq.tension_at_anchor),
+                       math.degrees(eq.angle_at_buoy), math.degrees(eq.angle_at_anchor))
+            cells = (f"{stamp_ns / _NS:.9f}", *map(_g, numbers),
                      *_fitted(analysis.in_plane_hz, count),
                      *_fitted(analysis.out_of_plane_hz, count))
         self._analysis_cells = (analysis, stamp_ns, cells)
@@ -395,7 +397,7 @@ class _CsvSink:
 
 
 def _fitted(frequencies, count: int) -> list[str]:
-    cells = [_g(f) for f in frequencies[:count]]
+    cells = list(map(_g, np.asarray(frequencies, dtype=float)[:count].tolist()))
     return cells + [""] * (count - len(cells))
 
 

@@ -317,12 +317,11 @@ class VivHysteresis:
         return VivWarning(self.active, event, self.quiet_count, self.triggers)
 
 
-def _fmt(value: float) -> str:
-    return "%.6g" % float(value)
+_fmt = "%.6g".__mod__   # a number's status text; bound, so formatting costs no Python call
 
 
 def _fmt_list(values) -> str:
-    return ", ".join(_fmt(v) for v in values)
+    return ", ".join(map(_fmt, values))
 
 
 def _describe_assessment(a) -> str:

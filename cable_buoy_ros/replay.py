@@ -209,12 +209,12 @@ class Replayer:
     drains are serialized in one batch (:func:`cdr.analysis_outputs`).
     ``row`` (optional) receives ``(monitor, now_ns, cause, outcome, east,
     north, update)`` after every current and parameter re-analysis (the CSV's
-    rows).  With ``publish=False`` the
-    publications are counted (:attr:`published`) but neither built nor
-    serialized: a CSV-only replay does not pay for output nobody reads.
+    rows).  With ``publish=False`` the publications are counted
+    (:attr:`published`) but neither built nor serialized: a CSV-only replay
+    does not pay for output nobody reads.
     """
 
-    def __init__(self, config: ReplayConfig, row: Callable[[dict], None] | None = None,
+    def __init__(self, config: ReplayConfig, row: Callable[..., None] | None = None,
                  publish: bool = True) -> None:
         self.config = config
         self.row = row

@@ -78,6 +78,26 @@ def volume_for_weight_ratio(ratio: float, system=None) -> float:
     s = system or table1()[0]
     return (ratio * s.cable_wet_weight_per_length * s.cable.length + s.buoy.mass * s.gravity) \
         / (s.water_density * s.gravity)
+
+
+def worst_differences(title: str, width: int):
+    """``(record, report)`` for a test module: ``record(name, value)`` keeps the largest
+    value per name, and ``report`` (assign it to a module name: an autouse module fixture)
+    prints them under ``title`` after the module's tests."""
+    worst: dict[str, float] = {}
+
+    def record(name: str, value) -> None:
+        worst[name] = max(worst.get(name, 0.0), float(value))
+
+    @pytest.fixture(scope="module", autouse=True)
+    def report():
+        yield
+        print(f"\n{title}")
+        for name, value in sorted(worst.items()):
+            print(f"  {name:<{width}s} {value:.2e}")
+
+    return record, report
+
 NODE_NAME = "mooring_monitor"
 DOMAIN_LIMIT = 230
 STARTUP_TIMEOUT = 30.0

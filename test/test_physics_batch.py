@@ -27,6 +27,7 @@ from cable_buoy_ros.physics import (AnalysisSettings, BuoyParameters, ClosedForm
                                     variable_tension_eigenvalues)
 from cable_buoy_ros.physics import analysis, variable_tension
 from cable_buoy_ros.physics.viv import CLASSIFICATIONS, DIRECTIONS, frozen_instance
+from conftest import worst_differences
 
 TABLE1 = SystemParameters()
 SYSTEMS = {                     # z1 from 0.1 to 100; R_w from 2 to 9
@@ -39,19 +40,7 @@ SYSTEMS = {                     # z1 from 0.1 to 100; R_w from 2 to 9
 SPEEDS = (0.0, 1e-9, 1e-6, 1e-3, 0.01, 0.05, 0.13, 0.3, 0.55, 0.8, 1.0, 1.2, 1.55, 1.9, 2.3,
           2.7, 3.1, 3.6, 4.0)
 BANDS = (0.05, 0.12, 0.2, 0.33, 0.5)
-_worst: dict[str, float] = {}
-
-
-def _record(name, value):
-    _worst[name] = max(_worst.get(name, 0.0), float(value))
-
-
-@pytest.fixture(scope="module", autouse=True)
-def _report():
-    yield
-    print("\nlargest differences:")
-    for name, value in sorted(_worst.items()):
-        print(f"  {name:<55s} {value:.2e}")
+_record, _report = worst_differences("largest differences:", 55)
 
 
 # ----------------------------------------------------------- references

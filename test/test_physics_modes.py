@@ -15,6 +15,7 @@ import pytest
 
 import fe_reference as fe
 from cable_buoy_ros.physics import modes
+from conftest import worst_differences
 
 TABLE1_EPS = 3.7e-4           # P^L / EA of Table 1 (1140 N / 3.1e6 N)
 LARGE_EPS = 1.0e-2
@@ -22,19 +23,7 @@ LAMBDA_OVER_PI = (0.0, 0.5, 2.0, 6.0, 10.0, 20.0)
 MASS_RATIOS = (0.01, 0.1, 1.0, 10.0, 100.0, 1000.0)
 COUNT = 20
 TOLERANCE = 1e-7              # order-6 FE at eta h <= 2.2 is good to ~1e-9
-_worst = {}
-
-
-def _record(name, value):
-    _worst[name] = max(_worst.get(name, 0.0), float(value))
-
-
-@pytest.fixture(scope="module", autouse=True)
-def _report():
-    yield
-    print("\nmax relative difference, code vs FE:")
-    for name, value in sorted(_worst.items()):
-        print(f"  {name:<40s} {value:.2e}")
+_record, _report = worst_differences("max relative difference, code vs FE:", 40)
 
 
 def _compare(code, reference, name, tolerance=TOLERANCE):

@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from cable_buoy_ros.monitor.monitor import DEFAULT_VIV_CLEAR_AFTER, DEFAULT_VIV_MARGIN
-from cable_buoy_ros.physics import InfeasibleSystemError, analyze
+from cable_buoy_ros.physics import InfeasibleSystemError, analyze, track_modes
 from conftest import level_of, table1, values_of, volume_for_weight_ratio
 
 S = 1_000_000_000
@@ -127,10 +127,12 @@ def _buoy_lock_in_speeds(system, settings):
     """(lock, hold, quiet) speeds from a fine scan with the physics core.
 
     lock: the buoy locks in (and nothing else does); hold: after that lock-in,
-    no lock-in anywhere but a raised (source, direction) still has its nearest
-    mode inside the widened band; quiet: neither.
+    no lock-in anywhere but a raised (source, direction) still has the mode that
+    locked in inside the widened band (the same physical mode: its identity by
+    track_modes from the lock's shapes); quiet: neither.
     """
-    speeds = [round(v, 3) for v in np.arange(0.02, 3.0, 0.005)]
+    # fine enough to land in the hold window (between the band and the widened band)
+    speeds = [round(v, 4) for v in np.arange(0.02, 1.0, 0.0025)]
     analyses = {v: analyze(system, v, 0.0, settings) for v in speeds}
     wide = settings.band * (1.0 + DEFAULT_VIV_MARGIN)
 
@@ -139,12 +141,23 @@ def _buoy_lock_in_speeds(system, settings):
 
     lock = next(v for v, a in analyses.items()
                 if locks(a) and all(src == "buoy" for src, _ in locks(a)))
-    keys = set(locks(analyses[lock]))
+    locked = analyses[lock]
+    followed = {(x.source, x.direction): (x.mode_family, x.nearest_mode)
+                for x in locked.shedding if x.classification == "lock_in"}
+    families = {"in_plane": 0, "out_of_plane": 1}
 
     def near(a):
-        return any((x.source, x.direction) in keys and
-                   abs(x.nearest_hz - x.excitation_hz) <= wide * x.excitation_hz
-                   for x in a.shedding)
+        for x in a.shedding:
+            if (x.source, x.direction) not in followed:
+                continue
+            family, mode = followed[x.source, x.direction]
+            index = families[family]
+            ids = track_modes(np.arange(1, settings.mode_count + 1),
+                              locked.mode_shapes[index], a.mode_shapes[index])
+            hz = (a.in_plane_hz, a.out_of_plane_hz)[index][list(ids).index(mode)]
+            if abs(hz - x.excitation_hz) <= wide * x.excitation_hz:
+                return True
+        return False
 
     hold = [v for v, a in analyses.items() if not locks(a) and near(a)]
     quiet = []

@@ -325,6 +325,52 @@ def test_viv_hold_is_keyed_on_the_source_that_raised():
     assert not step.active and step.event == "cleared"
 
 
+def test_viv_hold_follows_the_physical_mode_not_its_number():
+    """Through a veering the mode that locked in changes its number by frequency: the hold
+    follows its identity (as the Monitor tracks it with track_modes), not the nearest mode."""
+    viv = VivHysteresis(margin=0.25, clear_after=1)
+    # out-of-plane modes 1 and 2 (by frequency) are identities 3 and 4; mode 1 locks in
+    before = {"out_of_plane": (np.array([3, 4]), np.array([1.05, 3.0]))}
+    assert viv.step([_shed("lock_in", 1.0, 1.05)], BAND, identities=before).event == "raised"
+    assert viv.keys == {("buoy", "cross_flow"): 3}
+    # the nearest mode (number 1) is near the excitation, but it is identity 4 now: the
+    # followed mode went to 3 Hz -- no hold
+    swapped = {"out_of_plane": (np.array([4, 3]), np.array([1.0 + 1.2 * BAND, 3.0]))}
+    step = viv.step([_in_band(1.2)], BAND, identities=swapped)
+    assert not step.active and step.event == "cleared"
+    # the other way round: the followed identity is number 2 and still in the widened band
+    viv.step([_shed("lock_in", 1.0, 1.05)], BAND, identities=before)
+    moved = {"out_of_plane": (np.array([4, 3]), np.array([5.0, 1.0 + 1.2 * BAND]))}
+    step = viv.step([_shed("clear", 1.0, 5.0)], BAND, identities=moved)
+    assert step.active and step.quiet_count == 0 and step.triggers
+    # without shapes (other models) the nearest mode holds, as before
+    viv = VivHysteresis(margin=0.25, clear_after=1)
+    viv.step([_shed("lock_in", 1.0, 1.05)], BAND)
+    assert viv.keys == {("buoy", "cross_flow"): None}
+    assert viv.step([_in_band(1.2)], BAND).active
+
+
+def test_monitor_tracks_mode_identity_through_a_veering():
+    """In-plane modes 11 and 12 veer near 0.8 m/s (see test_physics_full): one update
+    across it exchanges their identities, small steps keep them."""
+    parameters = {"modes.count": 12, "modes.model": "full"}
+    jump = Monitor(parameters, {"current.deadband": 0.0})
+    update_current(jump, 0.7, 0.0, 1 * S)
+    np.testing.assert_array_equal(jump.mode_identities["in_plane"], np.arange(1, 13))
+    update_current(jump, 0.95, 0.0, 2 * S)
+    np.testing.assert_array_equal(jump.mode_identities["in_plane"],
+                                  list(range(1, 11)) + [12, 11])
+    np.testing.assert_array_equal(jump.mode_identities["out_of_plane"], np.arange(1, 13))
+    steps = Monitor(parameters, {"current.deadband": 0.0})
+    for index, speed in enumerate(np.linspace(0.7, 0.95, 26)):
+        update_current(steps, float(speed), 0.0, (index + 1) * S)
+    np.testing.assert_array_equal(steps.mode_identities["in_plane"], np.arange(1, 13))
+    # models without shapes track nothing
+    taut = Monitor({"modes.model": "taut"})
+    update_current(taut, 0.7, 0.0, 1 * S)
+    assert taut.mode_identities == {}
+
+
 def test_noisy_current_does_not_flicker():
     """A ratio dithering across the band edge flips the raw classification but not the warning."""
     rng = np.random.default_rng(3)

@@ -36,6 +36,7 @@ from cable_buoy_ros.physics import (AnalysisSettings, SystemParameters, analyze,
                                     solve_equilibrium, variable_tension_eigenvalues)
 from cable_buoy_ros.physics.full import (FULL_MODE_COUNT, SHAPE_POINTS, damped_roots,
                                          default_resolution, full_modes, linearised_matrices,
+                                         track_modes,
                                          match_modes, modal_assurance)
 
 TABLE1 = SystemParameters()
@@ -465,13 +466,23 @@ def test_match_modes_through_the_veering_of_the_axial_mode():
     assert modal_assurance(first, last)[11, 10] > 0.95
     # fewer current modes than previous ones: the unmatched get -1
     assert match_modes(first, last[:11])[11 if matched[11] >= 11 else 10] == -1
+    # track_modes carries the identity numbers along: steps keep them, the jump swaps them
+    ids = np.arange(1, 13)
+    for previous, current in zip(shapes, shapes[1:]):
+        ids = track_modes(ids, previous, current)
+    np.testing.assert_array_equal(ids, np.arange(1, 13))
+    np.testing.assert_array_equal(track_modes(np.arange(1, 13), first, last),
+                                  list(range(1, 11)) + [12, 11])
+    # a mode not seen before gets a new number
+    np.testing.assert_array_equal(track_modes(np.arange(1, 11), first[:10], last[:12])[10:]
+                                  .tolist(), [11, 12])
 
 
 # ----------------------------------------------------------- the analysis hook
 def test_analyze_full_publishes_the_full_model_and_screens_with_the_same_spectrum():
     settings = AnalysisSettings(model="full", mode_count=8)
     analysis = analyze(TABLE1, 1.0, 0.0, settings)
-    modes = analysis.full
+    modes = full_modes(TABLE1, analysis.equilibrium)
     np.testing.assert_array_equal(analysis.in_plane_hz, modes.in_plane_hz[:8])
     np.testing.assert_array_equal(analysis.out_of_plane_hz, modes.out_of_plane_hz[:8])
     np.testing.assert_array_equal(analysis.in_plane_damping_ratio,
@@ -480,10 +491,13 @@ def test_analyze_full_publishes_the_full_model_and_screens_with_the_same_spectru
     assert summary["model"] == "full"
     assert summary["in_plane_damping_ratio"] == modes.in_plane_damping_ratio[:8].tolist()
     json.dumps(summary, allow_nan=False)
+    # the shapes of the published modes, for track_modes
+    for family, shapes in zip(("in_plane", "out_of_plane"), analysis.mode_shapes):
+        np.testing.assert_array_equal(shapes, modes.shapes(family)[:8])
     # taut and variable_tension have no drag: NaN, None in JSON
     for model in ("taut", "variable_tension"):
         other = analyze(TABLE1, 1.0, 0.0, AnalysisSettings(model=model, mode_count=8))
-        assert other.full is None
+        assert other.mode_shapes is None
         assert np.all(np.isnan(other.in_plane_damping_ratio))
         assert len(other.out_of_plane_damping_ratio) == 8
         text = other.to_dict()
@@ -498,7 +512,8 @@ def test_modes_above_the_resolved_ones_come_from_variable_tension():
     scale = analysis.modal.frequency_scale
     vt_in, vt_out = variable_tension_eigenvalues(TABLE1, eq, 120)
     np.testing.assert_array_equal(analysis.in_plane_hz[:FULL_MODE_COUNT],
-                                  analysis.full.in_plane_hz)
+                                  full_modes(TABLE1, eq).in_plane_hz)
+    assert [len(shapes) for shapes in analysis.mode_shapes] == [FULL_MODE_COUNT] * 2
     # (variable_tension's basis follows the screen's mode count: 1e-9 between basis sizes)
     np.testing.assert_allclose(analysis.in_plane_hz[FULL_MODE_COUNT:],
                                vt_in[FULL_MODE_COUNT:count] * scale, rtol=1e-8)

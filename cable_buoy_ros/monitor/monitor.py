@@ -76,6 +76,14 @@ with a debounce, counted in analyses (not time, so offline replay matches):
   the hysteresis band of the trigger -- and that pair is not ``multi_mode``
   (unless ``warn_multi_mode``): a cable pair that moved on to its dense high
   modes always has one mode near the excitation.
+* With the ``full`` model a pair follows the **physical mode** that raised it,
+  not a place in the list by frequency: every analysis carries the shapes of
+  the published modes, and :func:`cable_buoy_ros.physics.track_modes` (modal
+  assurance against the previous analysis's shapes) keeps each mode's identity
+  number through curve veering, where two modes exchange their numbers by
+  frequency.  Such a pair holds while *that* mode (wherever it now is in the
+  list) is inside the widened band; the other models, and modes above the
+  published ones, have no shapes and hold by the nearest mode as above.
 * **clear** after ``clear_after`` (default 3) consecutive analyses that do not
   hold it.  A hold resets the count; a raise while active adds its pairs.
 
@@ -92,6 +100,8 @@ import enum
 import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping
+
+import numpy as np
 
 from cable_buoy_ros import physics
 from cable_buoy_ros.monitor.cdr import compass_bearing
@@ -372,8 +382,10 @@ class VivHysteresis:
     """The VIV warning trigger (see "VIV warning hysteresis" in the module docstring).
 
     Feed it the shedding assessments of each successful analysis with
-    :meth:`step`; assessments need ``source``, ``direction``,
-    ``classification``, ``excitation_hz`` and ``nearest_hz``.
+    :meth:`step`; assessments need ``source``, ``direction``, ``mode_family``,
+    ``classification``, ``excitation_hz``, ``nearest_mode`` and ``nearest_hz``.
+    ``keys`` maps each (source, direction) pair that raised the warning to the
+    identity number of the mode it follows, None where it has none.
     """
 
     def __init__(self, margin: float = DEFAULT_VIV_MARGIN,
@@ -385,7 +397,7 @@ class VivHysteresis:
         self.margin = float(margin)
         self.clear_after = int(clear_after)
         self.active = False
-        self.keys: frozenset = frozenset()
+        self.keys: dict = {}
         self.quiet_count = 0
         self.triggers: tuple = ()
 
@@ -394,17 +406,26 @@ class VivHysteresis:
         return assessment.classification == "lock_in" or (
             warn_multi_mode and assessment.classification == "multi_mode")
 
-    def step(self, assessments, band: float, warn_multi_mode: bool = False) -> VivWarning:
-        """Advance by one analysis; return the decision."""
+    def step(self, assessments, band: float, warn_multi_mode: bool = False,
+             identities: Mapping[str, tuple] | None = None) -> VivWarning:
+        """Advance by one analysis; return the decision.
+
+        ``identities`` maps a mode family to ``(ids, hz)``: the identity numbers of its
+        lowest modes (by frequency, as :func:`cable_buoy_ros.physics.track_modes` gives
+        them) and their frequencies [Hz]; None (or a family left out) where the model
+        gives no shapes.
+        """
+        identities = identities or {}
         wide = band * (1.0 + self.margin)
         raising = tuple(a for a in assessments if self.raises(a, warn_multi_mode))
         event = None
         if raising:
             if not self.active:
                 event = "raised"
-                self.keys = frozenset()
+                self.keys = {}
             self.active = True
-            self.keys = self.keys | {(a.source, a.direction) for a in raising}
+            for a in raising:
+                self.keys[a.source, a.direction] = _identity(identities, a)
             self.quiet_count = 0
             self.triggers = raising
         elif self.active:
@@ -413,7 +434,9 @@ class VivHysteresis:
             holding = tuple(a for a in assessments
                             if (a.source, a.direction) in self.keys and a.excitation_hz > 0.0
                             and (warn_multi_mode or a.classification != "multi_mode")
-                            and abs(a.nearest_hz - a.excitation_hz) <= wide * a.excitation_hz)
+                            and abs(_followed_hz(self.keys[a.source, a.direction], identities,
+                                                 a) - a.excitation_hz)
+                            <= wide * a.excitation_hz)
             if holding:
                 self.quiet_count = 0
                 self.triggers = holding
@@ -422,12 +445,32 @@ class VivHysteresis:
                 self.triggers = ()
                 if self.quiet_count >= self.clear_after:
                     self.active = False
-                    self.keys = frozenset()
+                    self.keys = {}
                     self.quiet_count = 0
                     event = "cleared"
         else:
             self.triggers = ()
         return VivWarning(self.active, event, self.quiet_count, self.triggers)
+
+
+def _identity(identities, assessment):
+    """Identity number of the assessment's nearest mode, None if its family has none."""
+    ids = identities.get(assessment.mode_family)
+    if ids is None or assessment.nearest_mode > len(ids[0]):
+        return None
+    return int(ids[0][assessment.nearest_mode - 1])
+
+
+def _followed_hz(identity, identities, assessment) -> float:
+    """Frequency of the mode a pair follows: the mode of that identity (NaN -- no hold --
+    when it is no longer among the tracked ones), or the nearest mode if it has none."""
+    if identity is None:
+        return assessment.nearest_hz
+    ids, hz = identities.get(assessment.mode_family, ((), ()))
+    for mode_id, frequency in zip(ids, hz):
+        if mode_id == identity:
+            return frequency
+    return math.nan
 
 
 _fmt = "%.6g".__mod__   # a number's status text; bound, so formatting costs no Python call
@@ -488,6 +531,8 @@ class Monitor:
         self._received_ns: int | None = None
         # last good analysis and what produced it
         self._analysis = None
+        # (identity numbers, shapes) of the published modes per family (see track_modes)
+        self._mode_tracks: dict[str, tuple] = {}
         self._analysis_stamp_ns = 0
         self._analysis_system: SystemParameters | None = None
         # errors (None = fine)
@@ -587,6 +632,12 @@ class Monitor:
     def analysis_system(self) -> SystemParameters | None:
         """The parameters the last good analysis was computed with."""
         return self._analysis_system
+
+    @property
+    def mode_identities(self) -> dict[str, np.ndarray]:
+        """Identity numbers of the published modes with shapes, by frequency, per family
+        (see "VIV warning hysteresis"); empty for models without shapes."""
+        return {family: ids for family, (ids, _) in self._mode_tracks.items()}
 
     @property
     def viv(self) -> "VivHysteresis":
@@ -710,7 +761,8 @@ class Monitor:
         self._analysis_system = request.system
         self._analysis_error = None
         self.counts["analyses"] += 1
-        viv = self._viv.step(result.shedding, request.settings.band, self.warn_multi_mode)
+        viv = self._viv.step(result.shedding, request.settings.band, self.warn_multi_mode,
+                             self._track_modes(result))
         update = Update(request.cause, "ok", request.stamp_ns, request.current,
                         analysis=result, system=request.system, settings=request.settings,
                         viv=viv)
@@ -721,6 +773,25 @@ class Monitor:
             logs = (LogLine("warn", self._headline(now_ns)[1], "viv", viv.event == "raised"),)
         return self._step(now_ns, update=update, logs=logs,
                           outputs=(AnalysisOutput(result, request.stamp_ns, self.frame_id),))
+
+    def _track_modes(self, analysis) -> dict[str, tuple]:
+        """Identity numbers and frequencies of the analysis's modes with shapes, per family,
+        carried over from the previous analysis (new numbers when there was none)."""
+        if analysis.mode_shapes is None:
+            self._mode_tracks = {}
+            return {}
+        tracks, identities = {}, {}
+        for family, shapes, hz in zip(("in_plane", "out_of_plane"), analysis.mode_shapes,
+                                      (analysis.in_plane_hz, analysis.out_of_plane_hz)):
+            previous = self._mode_tracks.get(family)
+            if previous is not None and previous[1].shape[1] == shapes.shape[1]:
+                ids = physics.track_modes(previous[0], previous[1], shapes)
+            else:
+                ids = np.arange(1, len(shapes) + 1)
+            tracks[family] = ids, shapes
+            identities[family] = ids, hz[:len(ids)]
+        self._mode_tracks = tracks
+        return identities
 
     def settle(self, step: Step, now_ns: int) -> Step:
         """``step`` with its analysis request computed at once and handed back (the replay,
@@ -884,6 +955,10 @@ class Monitor:
         values.extend(self._analysis_values()[0])
         add(("VIV warning", "active" if self._viv.active else "clear"))
         add(("VIV quiet analyses", f"{self._viv.quiet_count}/{self._viv.clear_after}"))
+        add(("VIV followed modes", "; ".join(
+            f"{source} {direction.replace('_', '-')}: mode identity {identity}"
+            for (source, direction), identity in self._viv.keys.items()
+            if identity is not None) or "none"))
         add(("last current error", self._current_error or "none"))
         add(("last parameter error", self._parameter_error or "none"))
         add(("last analysis error", self._analysis_error or "none"))

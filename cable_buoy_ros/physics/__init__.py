@@ -11,7 +11,7 @@ from .analysis import Analysis, Sweep, analyze, analyze_batch, check_current, sw
 from .equilibrium import (MAX_CURRENT_SPEED, ClosedFormComparison, Equilibrium,
                           closed_form_equilibrium, compare_closed_form, solve_equilibrium)
 from .full import (FULL_MODE_COUNT, FullModes, full_modes, linearised_matrices, match_modes,
-                   modal_assurance)
+                   modal_assurance, track_modes)
 from .modes import (InPlaneRoots, ModalParameters, in_plane_brackets, in_plane_characteristic,
                     in_plane_eigenvalues, in_plane_mode_shape, modal_parameters,
                     out_of_plane_characteristic, out_of_plane_eigenvalues, out_of_plane_mode_shape)
@@ -29,7 +29,7 @@ __all__ = [
     "MAX_CURRENT_SPEED", "ClosedFormComparison", "Equilibrium", "closed_form_equilibrium",
     "compare_closed_form", "solve_equilibrium",
     "FULL_MODE_COUNT", "FullModes", "full_modes", "linearised_matrices", "match_modes",
-    "modal_assurance",
+    "modal_assurance", "track_modes",
     "InPlaneRoots", "ModalParameters", "in_plane_brackets", "in_plane_characteristic",
     "in_plane_eigenvalues", "in_plane_mode_shape", "modal_parameters",
     "out_of_plane_characteristic", "out_of_plane_eigenvalues", "out_of_plane_mode_shape",

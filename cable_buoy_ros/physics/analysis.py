@@ -30,7 +30,7 @@ import numpy as np
 
 from .equilibrium import (ClosedFormComparison, Equilibrium, compare_closed_form,
                           cumulative_integral, solve_equilibrium, MAX_CURRENT_SPEED)
-from .full import FULL_MODE_COUNT, FullModes, full_modes
+from .full import FAMILIES, FULL_MODE_COUNT, full_modes
 from .modes import (InPlaneRoots, ModalParameters, in_plane_eigenvalues, modal_parameters,
                     out_of_plane_eigenvalues)
 from .parameters import AnalysisSettings, InfeasibleSystemError, ParameterError, SystemParameters
@@ -58,8 +58,10 @@ class Analysis:
     from the linearised drag of the full model (>= 1: overdamped, the frequency is still
     the undamped one), NaN for the modes it does not resolve (above
     ``full.FULL_MODE_COUNT``, published from variable_tension) and for every mode of the
-    taut and variable_tension models, which have no drag.  ``full`` holds the full model's
-    modes (with their shapes, for :func:`.full.match_modes`), None for the other models.
+    taut and variable_tension models, which have no drag.  ``mode_shapes`` holds the full
+    model's shapes of the published modes it resolves (in-plane, out-of-plane; rows as
+    ``FullModes.shapes``), which :func:`.full.track_modes` follows from one update to the
+    next; None for the other models.
     """
 
     system: SystemParameters
@@ -74,7 +76,7 @@ class Analysis:
     shedding: tuple[SheddingAssessment, ...]
     in_plane_damping_ratio: np.ndarray
     out_of_plane_damping_ratio: np.ndarray
-    full: FullModes | None = None
+    mode_shapes: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def speed(self) -> float:
@@ -233,21 +235,21 @@ def analyze(system: SystemParameters, current_east: float, current_north: float 
     """
     speed = check_current(current_east, current_north)
     equilibrium = solve_equilibrium(system, speed)
-    full = None
+    shapes = None
     if settings.model == "taut":
         modal, in_plane_hz, out_of_plane_hz, shedding = _taut_modes(system, settings,
                                                                     equilibrium)
     elif settings.model == "full":
-        modal, in_plane_hz, out_of_plane_hz, shedding, full, damping = _full_model_modes(
+        modal, in_plane_hz, out_of_plane_hz, shedding, shapes, damping = _full_model_modes(
             system, settings, equilibrium)
     else:
         modal, in_plane_hz, out_of_plane_hz, shedding = _variable_tension_modes(
             system, settings, equilibrium)
-    if full is None:
+    if shapes is None:
         damping = _no_damping(settings.mode_count), _no_damping(settings.mode_count)
     return _analysis(system, settings, float(current_east), float(current_north), equilibrium,
                      compare_closed_form(system, equilibrium), modal[0], in_plane_hz[0],
-                     out_of_plane_hz[0], shedding, damping, full)
+                     out_of_plane_hz[0], shedding, damping, shapes)
 
 
 def analyze_batch(system: SystemParameters, current_east, current_north,
@@ -366,7 +368,7 @@ def _batch_equilibrium(system: SystemParameters, speeds: np.ndarray,
 
 
 def _analysis(system, settings, current_east, current_north, equilibrium, closed_form, modal,
-              in_plane_hz, out_of_plane_hz, shedding, damping, full=None) -> Analysis:
+              in_plane_hz, out_of_plane_hz, shedding, damping, mode_shapes=None) -> Analysis:
     """The Analysis of these parts (built as by its ``__init__``, see frozen_instance)."""
     return frozen_instance(Analysis, {
         "system": system, "settings": settings, "current_east": current_east,
@@ -374,7 +376,7 @@ def _analysis(system, settings, current_east, current_north, equilibrium, closed
         "closed_form": closed_form, "modal": modal, "in_plane_hz": in_plane_hz,
         "out_of_plane_hz": out_of_plane_hz, "shedding": shedding,
         "in_plane_damping_ratio": damping[0], "out_of_plane_damping_ratio": damping[1],
-        "full": full})
+        "mode_shapes": mode_shapes})
 
 
 @lru_cache(maxsize=8)
@@ -526,9 +528,10 @@ def _full_model_modes(system, settings, equilibrium):
     published = settings.mode_count
     in_plane_hz, out_of_plane_hz = (spectrum[0][:published] for spectrum in spectra)
     damping = tuple(spectrum[1][:published] for spectrum in spectra)
+    shapes = tuple(full.shapes(family)[:published] for family in FAMILIES)
     for array in (in_plane_hz, out_of_plane_hz) + damping:
         array.flags.writeable = False
-    return (_modal_rows(modal), in_plane_hz[None, :], out_of_plane_hz[None, :], shedding, full,
+    return (_modal_rows(modal), in_plane_hz[None, :], out_of_plane_hz[None, :], shedding, shapes,
             damping)
 
 

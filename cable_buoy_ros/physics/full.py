@@ -113,6 +113,7 @@ __all__ = [
     "linearised_matrices",
     "modal_assurance",
     "match_modes",
+    "track_modes",
 ]
 
 FAMILIES = ("in_plane", "out_of_plane")
@@ -504,3 +505,23 @@ def match_modes(previous_shapes, shapes) -> np.ndarray:
     matched = np.full(mac.shape[0], -1, dtype=int)
     matched[rows] = columns
     return matched
+
+
+def track_modes(previous_ids, previous_shapes, shapes) -> np.ndarray:
+    """Identity numbers of the modes ``shapes`` (rows, by frequency) after ``previous_shapes``.
+
+    Each previous mode passes its number in ``previous_ids`` to the current mode
+    :func:`match_modes` pairs it with; a current mode left unpaired (more modes than
+    before) gets a number above all previous ones.  Start a sequence with
+    ``numpy.arange(1, k + 1)``: the identity of a mode is then its number by
+    frequency where it was first seen.
+    """
+    previous_ids = np.asarray(previous_ids, dtype=int)
+    matched = match_modes(previous_shapes, shapes)
+    ids = np.zeros(len(shapes), dtype=int)
+    paired = matched >= 0
+    ids[matched[paired]] = previous_ids[paired]
+    unpaired = np.flatnonzero(ids == 0)
+    ids[unpaired] = previous_ids.max(initial=0) + 1 + np.arange(len(unpaired))
+    return ids
+

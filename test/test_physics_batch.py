@@ -81,7 +81,8 @@ def _full_lists(system, speed, settings, out_of_plane_roots=out_of_plane_eigenva
                                   count=count, out_of_plane=out_of_plane)
     else:
         packing = math.sqrt(equilibrium.tension_at_buoy / equilibrium.tension_at_anchor)
-        count = max(settings.mode_count, int(limit_eta * packing / math.pi) + 3)
+        # the level of SOLVED_MODE_LEVELS at or above the screen's count (the basis follows it)
+        count = analysis.solved_mode_count(settings, int(limit_eta * packing / math.pi) + 3)
         in_plane, out_of_plane = variable_tension_eigenvalues(system, equilibrium, count)
     return sources, in_plane * modal.frequency_scale, out_of_plane * modal.frequency_scale
 

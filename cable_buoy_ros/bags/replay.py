@@ -146,6 +146,12 @@ class ReplayResult:
         return self.messages_read / self.seconds if self.seconds > 0 else float("nan")
 
 
+FAST_PATH_AFTER = 2000
+"""Currents of one parameter set after which the replay answers them from the fast path
+(:class:`physics.SpeedTable`): building its pieces costs about as many direct analyses.
+The taut model's batches are vectorised and fast already."""
+
+
 class BatchedAnalyze:
     """:func:`physics.analyze` answered from a batch computed ahead.
 
@@ -161,15 +167,26 @@ class BatchedAnalyze:
     def __init__(self) -> None:
         self._for: tuple | None = None
         self._ready: dict[tuple[float, float], Any] = {}
+        self._table: physics.SpeedTable | None = None
+        self._seen = 0           # currents prepared for the present system and settings
 
     def prepare(self, system, settings, currents: list[tuple[float, float]]) -> None:
+        if self._for is None or system != self._for[0] or settings != self._for[1]:
+            self._table, self._seen = None, 0       # one table at a time: bounded memory
         self._for = (system, settings)
         self._ready = {}
         if not currents:
             return
+        self._seen += len(currents)
+        if (self._table is None and settings.model != "taut"
+                and self._seen >= FAST_PATH_AFTER):
+            try:
+                self._table = physics.SpeedTable(system, settings)
+            except InfeasibleSystemError:
+                pass
         east, north = zip(*currents)
         try:
-            analyses = physics.analyze_batch(system, east, north, settings)
+            analyses = physics.analyze_batch(system, east, north, settings, self._table)
         except (InfeasibleSystemError, ParameterError):
             return  # one by one below, so each current gets its own outcome
         self._ready = {(a.current_east, a.current_north): a for a in analyses}

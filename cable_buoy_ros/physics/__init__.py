@@ -19,6 +19,7 @@ from .parameters import (MODELS, PARAMETER_SPECS, TABLE1_BUOY_VOLUME, AnalysisSe
                          BuoyParameters, CableParameters, InfeasibleSystemError,
                          ParameterError, ParameterSpec, SystemParameters,
                          settings_from_mapping, system_from_mapping, to_mapping)
+from .speed_table import SpeedTable
 from .variable_tension import default_basis_size, variable_tension_eigenvalues
 from .viv import (CLASSIFICATIONS, DIRECTIONS, ModeFrequencies, SheddingAssessment,
                   SheddingSource, required_frequency, screen_vortex_shedding, screen_windows,
@@ -36,7 +37,7 @@ __all__ = [
     "MODELS", "PARAMETER_SPECS", "TABLE1_BUOY_VOLUME", "AnalysisSettings", "BuoyParameters",
     "CableParameters", "InfeasibleSystemError", "ParameterError", "ParameterSpec",
     "SystemParameters", "settings_from_mapping", "system_from_mapping", "to_mapping",
-    "default_basis_size", "variable_tension_eigenvalues",
+    "SpeedTable", "default_basis_size", "variable_tension_eigenvalues",
     "CLASSIFICATIONS", "DIRECTIONS", "ModeFrequencies", "SheddingAssessment", "SheddingSource",
     "required_frequency", "screen_vortex_shedding", "screen_windows", "shedding_excitations",
 ]

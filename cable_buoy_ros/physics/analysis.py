@@ -60,8 +60,9 @@ class Analysis:
     ``full.FULL_MODE_COUNT``, published from variable_tension) and for every mode of the
     taut and variable_tension models, which have no drag.  ``mode_shapes`` holds the full
     model's shapes of the published modes it resolves (in-plane, out-of-plane; rows as
-    ``FullModes.shapes``), which :func:`.full.track_modes` follows from one update to the
-    next; None for the other models.
+    ``FullModes.shapes``, unit vectors whose sign is a convention), which
+    :func:`.full.track_modes` follows from one update to the next; None for the other
+    models.  The fast path (:mod:`.speed_table`) gives them up to sign.
     """
 
     system: SystemParameters
@@ -235,25 +236,21 @@ def analyze(system: SystemParameters, current_east: float, current_north: float 
     """
     speed = check_current(current_east, current_north)
     equilibrium = solve_equilibrium(system, speed)
-    shapes = None
     if settings.model == "taut":
         modal, in_plane_hz, out_of_plane_hz, shedding = _taut_modes(system, settings,
                                                                     equilibrium)
-    elif settings.model == "full":
-        modal, in_plane_hz, out_of_plane_hz, shedding, shapes, damping = _full_model_modes(
-            system, settings, equilibrium)
+        damping, shapes = (_no_damping(settings.mode_count),) * 2, None
     else:
-        modal, in_plane_hz, out_of_plane_hz, shedding = _variable_tension_modes(
+        modal, in_plane_hz, out_of_plane_hz, shedding, damping, shapes = _spectral_modes(
             system, settings, equilibrium)
-    if shapes is None:
-        damping = _no_damping(settings.mode_count), _no_damping(settings.mode_count)
     return _analysis(system, settings, float(current_east), float(current_north), equilibrium,
                      compare_closed_form(system, equilibrium), modal[0], in_plane_hz[0],
                      out_of_plane_hz[0], shedding, damping, shapes)
 
 
 def analyze_batch(system: SystemParameters, current_east, current_north,
-                  settings: AnalysisSettings = AnalysisSettings()) -> list[Analysis]:
+                  settings: AnalysisSettings = AnalysisSettings(),
+                  table=None) -> list[Analysis]:
     """:func:`analyze` for many currents: item i is ``analyze(system, e[i], n[i], settings)``.
 
     For the taut model the currents go in blocks of :data:`BATCH_BLOCK`,
@@ -268,6 +265,10 @@ def analyze_batch(system: SystemParameters, current_east, current_north,
     current_east, current_north : array_like
         1-D, one length: the currents, ENU [m/s].
     settings : AnalysisSettings
+    table : speed_table.SpeedTable, optional
+        The fast path for this system and settings: its pieces for these
+        speeds are built (if not yet) and answer every current they certify;
+        the others are analysed directly.
 
     Raises
     ------
@@ -281,6 +282,12 @@ def analyze_batch(system: SystemParameters, current_east, current_north,
     speeds = [math.hypot(e, n) for e, n in zip(east, north)]   # as check_current
     _check_components(east, north, speeds)
     system.check_feasible()             # not a matter of any one current
+    if table is not None:
+        if table.system != system or table.settings != settings:
+            raise ValueError("the table is for another system or settings")
+        table.build(speeds)
+        return [table.analyze(e, n) or _indexed(index, analyze, system, e, n, settings)
+                for index, (e, n) in enumerate(zip(east, north))]
     if settings.model != "taut":
         return [_indexed(index, analyze, system, e, n, settings)
                 for index, (e, n) in enumerate(zip(east, north))]
@@ -473,39 +480,43 @@ def _screened_spectrum(hz, count: int):
     return np.concatenate([hz, hz[-1] + step * np.arange(1, count - len(hz) + 1)])
 
 
-def _variable_tension_modes(system, settings, equilibrium):
-    """As :func:`_taut_modes` for variable_tension, one equilibrium: every mode to the screen's
-    (up to :data:`SCREEN_MODE_LIMIT`, the asymptote above)."""
-    modal = modal_parameters(system, equilibrium)
-    sources = shedding_excitations(system, equilibrium, settings)
-    screened = _screen_mode_count(system, settings, equilibrium, modal, sources)
-    count = max(settings.mode_count, min(screened, SCREEN_MODE_LIMIT))
-    in_plane, out_of_plane = variable_tension_eigenvalues(system, equilibrium, count)
-    in_plane_hz = in_plane * modal.frequency_scale
-    out_of_plane_hz = out_of_plane * modal.frequency_scale
-    screen = [_screened_spectrum(hz, screened) for hz in (in_plane_hz, out_of_plane_hz)]
-    numbers = np.arange(1, len(screen[0]) + 1)
-    shedding = screen_vortex_shedding(sources, settings.band,
-                                      ModeFrequencies(numbers, screen[0]),
-                                      ModeFrequencies(numbers, screen[1]))
-    published = settings.mode_count
-    return (_modal_rows(modal), in_plane_hz[None, :published],
-            out_of_plane_hz[None, :published], shedding)
+SOLVED_MODE_LEVELS = (16, 20, 24, 32, 40, 48, 64, 80, 96, 128, 160, 192, 256, 320, 400)
+"""Mode counts solved for the screen: the first level at or above what it needs.  The
+variable_tension basis follows the count, which moves every frequency by up to about 1e-9;
+in levels those steps fall at a few speeds per parameter set, which the fast path
+(:mod:`.speed_table`) takes as edges of its pieces.  About 12 % more modes on average
+than the exact count."""
 
 
-def _full_model_modes(system, settings, equilibrium):
-    """As :func:`_variable_tension_modes` for the full model, with its modes and damping.
+def solved_mode_count(settings: AnalysisSettings, screened: int) -> int:
+    """Modes per family to solve: the published ones and the screen's ``screened`` (as a
+    level of :data:`SOLVED_MODE_LEVELS`; above :data:`SCREEN_MODE_LIMIT` the asymptote)."""
+    needed = min(screened, SCREEN_MODE_LIMIT)
+    level = next((level for level in SOLVED_MODE_LEVELS if level >= needed), needed)
+    return max(settings.mode_count, level)
+
+
+def model_spectrum(system: SystemParameters, settings: AnalysisSettings,
+                   equilibrium: Equilibrium, frequency_scale: float, count: int):
+    """The lowest ``count`` modes of each family of the variable_tension or full model.
+
+    Returns
+    -------
+    hz : (in_plane, out_of_plane)
+        Frequencies [Hz], increasing.
+    damping : (in_plane, out_of_plane)
+        Damping ratios, NaN where the model has none.
+    shapes : (in_plane, out_of_plane) or None
+        The full model's shapes of its resolved modes up to the published count.
 
     The full model gives the lowest ``FULL_MODE_COUNT`` modes of each family;
-    variable_tension the modes above them, up to the published count and the
-    screen's limit (it is not solved at all when the full model's modes reach
-    both).  The screen and the published lists take one spectrum, so the
-    screen's frequency of mode k is the published one.
+    variable_tension the modes above them (it is not solved at all when the
+    full model's modes reach ``count``).
     """
-    modal = modal_parameters(system, equilibrium)
-    sources = shedding_excitations(system, equilibrium, settings)
-    screened = _screen_mode_count(system, settings, equilibrium, modal, sources)
-    count = max(settings.mode_count, min(screened, SCREEN_MODE_LIMIT))
+    if settings.model == "variable_tension":
+        in_plane, out_of_plane = variable_tension_eigenvalues(system, equilibrium, count)
+        nan = np.full(count, np.nan)
+        return (in_plane * frequency_scale, out_of_plane * frequency_scale), (nan, nan), None
     full = full_modes(system, equilibrium, FULL_MODE_COUNT)
     resolved = FULL_MODE_COUNT
     spectra = [[full.in_plane_hz, full.in_plane_damping_ratio],
@@ -514,25 +525,39 @@ def _full_model_modes(system, settings, equilibrium):
         in_plane, out_of_plane = variable_tension_eigenvalues(system, equilibrium, count)
         above = np.full(count - resolved, np.nan)
         for spectrum, eta in zip(spectra, (in_plane, out_of_plane)):
-            hz = np.concatenate([spectrum[0], eta[resolved:] * modal.frequency_scale])
+            hz = np.concatenate([spectrum[0], eta[resolved:] * frequency_scale])
             ratio = np.concatenate([spectrum[1], above])
             if np.any(np.diff(hz) <= 0.0):     # not met in any test: the switch is 0.1 % off
                 order = np.argsort(hz, kind="stable")
                 hz, ratio = hz[order], ratio[order]
             spectrum[:] = hz, ratio
-    screen = [_screened_spectrum(spectrum[0], screened) for spectrum in spectra]
+    shapes = tuple(full.shapes(family)[:settings.mode_count] for family in FAMILIES)
+    return ((spectra[0][0], spectra[1][0]), (spectra[0][1], spectra[1][1]), shapes)
+
+
+def _spectral_modes(system, settings, equilibrium):
+    """As :func:`_taut_modes` for variable_tension and full, one equilibrium, with the
+    damping ratios and shapes of :func:`model_spectrum`: every mode up to the screen's
+    (up to :data:`SCREEN_MODE_LIMIT`, the asymptote above).  The screen and the published
+    lists take one spectrum, so the screen's frequency of mode k is the published one."""
+    modal = modal_parameters(system, equilibrium)
+    sources = shedding_excitations(system, equilibrium, settings)
+    screened = _screen_mode_count(system, settings, equilibrium, modal, sources)
+    hz, damping, shapes = model_spectrum(system, settings, equilibrium,
+                                         modal.frequency_scale,
+                                         solved_mode_count(settings, screened))
+    screen = [_screened_spectrum(values, screened) for values in hz]
     numbers = np.arange(1, len(screen[0]) + 1)
     shedding = screen_vortex_shedding(sources, settings.band,
                                       ModeFrequencies(numbers, screen[0]),
                                       ModeFrequencies(numbers, screen[1]))
     published = settings.mode_count
-    in_plane_hz, out_of_plane_hz = (spectrum[0][:published] for spectrum in spectra)
-    damping = tuple(spectrum[1][:published] for spectrum in spectra)
-    shapes = tuple(full.shapes(family)[:published] for family in FAMILIES)
+    in_plane_hz, out_of_plane_hz = (values[:published] for values in hz)
+    damping = tuple(values[:published] for values in damping)
     for array in (in_plane_hz, out_of_plane_hz) + damping:
         array.flags.writeable = False
-    return (_modal_rows(modal), in_plane_hz[None, :], out_of_plane_hz[None, :], shedding, shapes,
-            damping)
+    return (_modal_rows(modal), in_plane_hz[None, :], out_of_plane_hz[None, :], shedding,
+            damping, shapes)
 
 
 @dataclass(frozen=True)

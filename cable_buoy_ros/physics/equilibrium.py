@@ -27,6 +27,10 @@ __all__ = [
     "solve_equilibrium",
     "closed_form_equilibrium",
     "compare_closed_form",
+    "closed_form_deviations",
+    "closed_form_comparison",
+    "CLOSED_FORM_ANGLE_TOLERANCE",
+    "CLOSED_FORM_TENSION_TOLERANCE",
 ]
 
 MAX_CURRENT_SPEED = 10.0
@@ -297,9 +301,46 @@ def _closed_form_profiles(system, speed_array, arc_length):
     return tension, angle, drag_per_length, buoy_drag
 
 
+CLOSED_FORM_ANGLE_TOLERANCE = 0.02
+"""Largest relative angle deviation of a valid closed form (the paper's 2 %)."""
+
+CLOSED_FORM_TENSION_TOLERANCE = 0.004
+"""Largest relative tension deviation of a valid closed form (the paper's 0.4 %)."""
+
+
+def closed_form_deviations(system: SystemParameters, equilibrium: Equilibrium):
+    """Signed relative deviations of eqs (17)-(20) from a numerical equilibrium, per grid point.
+
+    ``(angle_cf - angle) / |angle|`` and ``(tension_cf - tension) / tension``: smooth in
+    the current speed, unlike their largest magnitudes (what
+    :func:`compare_closed_form` reports).
+    """
+    tension, angle, _, _ = _closed_form_profiles(system, np.asarray(equilibrium.speed, float),
+                                                 equilibrium.arc_length)
+    return ((angle - equilibrium.angle) / np.abs(equilibrium.angle),
+            (tension - equilibrium.tension) / equilibrium.tension)
+
+
+def closed_form_comparison(system: SystemParameters, angle_deviation, tension_deviation,
+                           angle_tolerance: float = CLOSED_FORM_ANGLE_TOLERANCE,
+                           tension_tolerance: float = CLOSED_FORM_TENSION_TOLERANCE
+                           ) -> ClosedFormComparison:
+    """The verdict of :func:`compare_closed_form` from :func:`closed_form_deviations`."""
+    angle_deviation = np.abs(angle_deviation).max(axis=-1)
+    tension_deviation = np.abs(tension_deviation).max(axis=-1)
+    weight_ratio = system.weight_ratio
+    valid = (abs(system.cable_weight_fraction) < 0.5) & (angle_deviation <= angle_tolerance) \
+        & (tension_deviation <= tension_tolerance)
+    if np.ndim(valid) == 0:
+        return ClosedFormComparison(float(angle_deviation), float(tension_deviation),
+                                    weight_ratio, bool(valid))
+    return ClosedFormComparison(angle_deviation, tension_deviation, weight_ratio, valid)
+
+
 def compare_closed_form(system: SystemParameters, equilibrium: Equilibrium,
-                        angle_tolerance: float = 0.02,
-                        tension_tolerance: float = 0.004) -> ClosedFormComparison:
+                        angle_tolerance: float = CLOSED_FORM_ANGLE_TOLERANCE,
+                        tension_tolerance: float = CLOSED_FORM_TENSION_TOLERANCE
+                        ) -> ClosedFormComparison:
     """Compare eqs (17)–(20) with a numerical equilibrium on its own grid.
 
     Returns the largest relative angle and tension deviations; the closed
@@ -308,16 +349,5 @@ def compare_closed_form(system: SystemParameters, equilibrium: Equilibrium,
     a buoyant cable of the same share perturbs the straight cable as little),
     and both deviations are within the tolerances (the paper's 2 % and 0.4 %).
     """
-    tension, angle, _, _ = _closed_form_profiles(system, np.asarray(equilibrium.speed, float),
-                                                 equilibrium.arc_length)
-    angle_deviation = np.max(np.abs(angle - equilibrium.angle) / np.abs(equilibrium.angle),
-                             axis=-1)
-    tension_deviation = np.max(np.abs(tension - equilibrium.tension) / equilibrium.tension,
-                               axis=-1)
-    weight_ratio = system.weight_ratio
-    valid = (abs(system.cable_weight_fraction) < 0.5) & (angle_deviation <= angle_tolerance) \
-        & (tension_deviation <= tension_tolerance)
-    if np.ndim(valid) == 0:
-        return ClosedFormComparison(float(angle_deviation), float(tension_deviation),
-                                    weight_ratio, bool(valid))
-    return ClosedFormComparison(angle_deviation, tension_deviation, weight_ratio, valid)
+    return closed_form_comparison(system, *closed_form_deviations(system, equilibrium),
+                                  angle_tolerance, tension_tolerance)

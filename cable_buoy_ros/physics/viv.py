@@ -19,6 +19,8 @@ cable: response is expected but shared); none is ``clear``.
 
 from __future__ import annotations
 
+import bisect
+import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -35,6 +37,7 @@ __all__ = [
     "required_frequency",
     "screen_windows",
     "screen_vortex_shedding",
+    "screen_with_margin",
     "CLASSIFICATIONS",
     "DIRECTIONS",
 ]
@@ -258,6 +261,8 @@ def screen_vortex_shedding(sources, band: float, in_plane: ModeFrequencies,
         sources a list of such tuples, one per current.
     """
     single = np.ndim(sources[0].shedding_hz) == 0
+    if single:
+        return _screen_one(sources, band, in_plane, out_of_plane)[0]
     spectra = _rows_of_equal_width(in_plane, out_of_plane)
     shedding = [np.asarray(item.shedding_hz, float).reshape(-1) for item in sources]
     flow_speed = [np.asarray(item.flow_speed, float).reshape(-1) for item in sources]
@@ -290,6 +295,96 @@ def screen_vortex_shedding(sources, band: float, in_plane: ModeFrequencies,
         assessments.append(column)
     results = list(zip(*assessments))
     return results[0] if single else results
+
+
+def _plain_spectra(in_plane: ModeFrequencies, out_of_plane: ModeFrequencies) -> dict:
+    """(modes, hz) per family as lists by increasing mode number, each mode once."""
+    spectra = {}
+    for family, spectrum in (("in_plane", in_plane), ("out_of_plane", out_of_plane)):
+        modes, hz = (values if isinstance(values, list) else np.ravel(values).tolist()
+                     for values in spectrum)
+        if any(a >= b for a, b in zip(modes, modes[1:])):      # the taut model's windows
+            modes, hz = map(list, zip(*sorted(dict(zip(modes, hz)).items())))
+        spectra[family] = modes, hz
+    return spectra
+
+
+def _band_ends(hz, excitation, reach):
+    """Indices (first, last) of the modes in the band and ``above``, the first mode at or
+    above the excitation, in increasing ``hz``.  ``|f - f_e| <= reach`` holds on one run
+    of indices (rounded subtraction is monotone): bisection on the edges puts each end
+    within a step of it, and that very test settles it."""
+    above = bisect.bisect_left(hz, excitation)
+    size = len(hz)
+    first = min(bisect.bisect_left(hz, excitation - reach), above)
+    while first > 0 and abs(hz[first - 1] - excitation) <= reach:
+        first -= 1
+    while first < above and abs(hz[first] - excitation) > reach:
+        first += 1
+    last = max(bisect.bisect_right(hz, excitation + reach), above) - 1
+    while last + 1 < size and abs(hz[last + 1] - excitation) <= reach:
+        last += 1
+    while last >= above and abs(hz[last] - excitation) > reach:
+        last -= 1
+    return first, last, above
+
+
+def _screen_one(sources, band, in_plane: ModeFrequencies, out_of_plane: ModeFrequencies):
+    """:func:`screen_vortex_shedding` of one current, by bisection in each spectrum, and its
+    decision margin (see :func:`screen_with_margin`): a few microseconds whatever the
+    number of modes, with the floating-point tests of :func:`_screen` (a test compares
+    the two)."""
+    spectra = _plain_spectra(in_plane, out_of_plane)
+    assessments = []
+    margin = math.inf
+    for item in sources:
+        shedding_hz, flow = float(item.shedding_hz), float(item.flow_speed)
+        for direction, family, multiple in DIRECTIONS:
+            modes, hz = spectra[family]
+            excitation = multiple * shedding_hz
+            reach = band * excitation
+            first, last, above = _band_ends(hz, excitation, reach)
+            count = modes[last] - modes[first] + 1 if last >= first and excitation > 0.0 else 0
+            size = len(hz)
+            if above == 0:
+                nearest = 0
+            elif above == size or abs(hz[above - 1] - excitation) <= abs(hz[above] - excitation):
+                nearest = above - 1                       # ties go to the lower mode
+            else:
+                nearest = above
+            nearest_hz = hz[nearest]
+            if excitation > 0.0:
+                # the modes either side of each band edge, and the tie of the nearest two
+                for index in (first - 1, first, last, last + 1):
+                    if 0 <= index < size:
+                        margin = min(margin, abs(abs(hz[index] - excitation) - reach)
+                                     / excitation)
+                if 0 < above < size:
+                    margin = min(margin, abs(abs(hz[above] - excitation)
+                                             - abs(hz[above - 1] - excitation)) / excitation)
+            assessments.append(frozen_instance(SheddingAssessment, {
+                "source": item.source, "direction": direction, "mode_family": family,
+                "shedding_hz": shedding_hz, "excitation_hz": excitation, "flow_speed": flow,
+                "band_modes": tuple(range(modes[first], modes[first] + count)) if count else (),
+                "nearest_mode": modes[nearest], "nearest_hz": nearest_hz,
+                "frequency_ratio": excitation / nearest_hz,
+                "reduced_velocity": flow / (nearest_hz * item.diameter),
+                "classification": CLASSIFICATIONS[min(count, 2)]}))
+    return tuple(assessments), margin
+
+
+def screen_with_margin(sources, band: float, in_plane: ModeFrequencies,
+                       out_of_plane: ModeFrequencies):
+    """:func:`screen_vortex_shedding` of one current and how far it is from deciding
+    otherwise, relative to each excitation.
+
+    The margin is the smallest of: the distance of a mode either side of a band edge
+    from that edge, and the difference of the distances of the two modes either side of
+    an excitation (a tie for the nearest).  Frequencies off by less than the margin
+    (times the excitation) give the same assessments.  Excitations at 0 Hz (no current)
+    decide nothing and are skipped (infinite margin if all are).
+    """
+    return _screen_one(sources, band, in_plane, out_of_plane)
 
 
 def _rows_of_equal_width(*spectra: ModeFrequencies) -> dict[str, tuple]:

@@ -10,7 +10,11 @@ everything (validation, deadband, hysteresis, staleness, diagnostic content)
 and :func:`cable_buoy_ros.ros.messages.current_from_cdr` reads the current and
 :mod:`cable_buoy_ros.monitor.cdr` serializes the outputs, as in the offline replay (the
 same bytes); this module wires them to topics,
-parameters, timers and the executor.
+parameters, timers and the executor.  Analyses run on a worker thread; a second
+thread prepares the fast path of the parameters in use
+(:class:`cable_buoy_ros.monitor.fast_path.FastPathAnalyzer`): until its table
+covers a speed, that speed is computed directly, and a parameter change drops
+the table and starts a new one.
 
 Topics (relative to the node's namespace; ``~`` = ``<ns>/mooring_monitor``)
 
@@ -94,6 +98,7 @@ from std_msgs.msg import Float64MultiArray, String
 from visualization_msgs.msg import MarkerArray
 
 from cable_buoy_ros.monitor import cdr
+from cable_buoy_ros.monitor.fast_path import FastPathAnalyzer
 from cable_buoy_ros.monitor.monitor import (OPTION_SPECS, AnalysisRequest, Monitor, Step,
                                             check_node_parameters)
 from cable_buoy_ros.monitor.threads import limit_blas_threads
@@ -189,6 +194,29 @@ class _AnalysisWorker:
             self._notify()
 
 
+class _TablePreparer:
+    """A thread building the fast path's table (FastPathAnalyzer.prepare_step), a piece at
+    a time, whenever the parameters in use have one to build."""
+
+    def __init__(self, analyzer: FastPathAnalyzer) -> None:
+        self._analyzer = analyzer
+        self._stopped = False
+        self._thread = threading.Thread(target=self._run, name="fast path", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stopped = True
+        self._analyzer.wake()
+        self._thread.join(timeout=1.0)  # a piece in progress finishes on its own
+
+    def _run(self) -> None:
+        while not self._stopped:
+            if not self._analyzer.wait_for_work(timeout=1.0):
+                continue
+            if not self._stopped:
+                self._analyzer.prepare_step()
+
+
 class MooringMonitorNode(Node):
     """The ``mooring_monitor`` node (see the module docstring)."""
 
@@ -203,8 +231,10 @@ class MooringMonitorNode(Node):
         values = self._declare_all()
         try:
             split = check_node_parameters(values)
+            self.fast_path = FastPathAnalyzer()
             self.monitor = Monitor(split.model, split.options, node_name=self.get_name(),
-                                   namespace=self.get_namespace(), start_ns=self._now_ns())
+                                   namespace=self.get_namespace(), start_ns=self._now_ns(),
+                                   analyze=self.fast_path)
         except (ParameterError, InfeasibleSystemError) as exc:
             raise ConfigurationError(f"invalid configuration: {exc}") from None
         limit_blas_threads(self.monitor.blas_threads)
@@ -220,6 +250,7 @@ class MooringMonitorNode(Node):
         self._current_guard = self.create_guard_condition(self._process_latest_current)
         self._done_guard = self.create_guard_condition(self._process_analyses)
         self._worker = _AnalysisWorker(self.monitor.compute, self._done_guard.trigger)
+        self._preparer = _TablePreparer(self.fast_path)
         # raw: decoded by messages.current_from_cdr, as the offline replay decodes a bag
         self.create_subscription(TwistStamped, "current", self._on_current, CURRENT_QOS,
                                  raw=True)
@@ -238,6 +269,7 @@ class MooringMonitorNode(Node):
 
     def destroy_node(self) -> None:
         self._worker.stop()
+        self._preparer.stop()
         super().destroy_node()
 
     # ------------------------------------------------------------ parameters

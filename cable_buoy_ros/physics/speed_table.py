@@ -1,0 +1,574 @@
+"""Fast path: one parameter set's updates tabulated over current speed, with a checked error.
+
+For one parameter set everything an update publishes depends on the current
+only through its speed (the heading only rotates the plane), and it does so
+smoothly.  :class:`SpeedTable` covers the speeds from 0 to the laydown (or
+10 m/s) with pieces; on each piece every published number -- the equilibrium
+profiles and shape, the closed-form deviations, the modal parameters, the
+published frequencies and damping ratios, the frequencies of the modes the
+shedding screen can need there and the full model's mode shapes -- is a
+Chebyshev interpolant of degree ``NODES - 1`` through the direct computation
+(:func:`.analysis.analyze`) at ``NODES`` Chebyshev points.  An update then
+costs one small matrix product and the shedding screen of the few modes near
+the excitations, instead of the eigenproblems.
+
+Certification, per piece, when it is built:
+
+* the interpolant is compared with the direct computation at
+  ``CHECK_POINTS`` (both ends and three interior points); every column must be
+  within ``BUILD_TOLERANCE`` (1e-10, a tenth of the promise) of
+  ``max(|value|, floor)``, where the floor is 1 m for positions, 1 rad for
+  angles, 1 for the unit mode shapes, 5 for the closed-form deviations (their
+  divided differences round to 2e-10 in slow currents), and
+  1e-6 of the column's largest magnitude on the piece otherwise (a drag or a
+  damping ratio that passes through zero);
+* plus the direct computation's own rounding, measured on the piece (the
+  largest difference between its results at each check point and 1e-12 away,
+  times 10): the full
+  model's lowest in-plane eigenvalue comes from a dense eigenproblem whose
+  axial stiffness ``EA`` is 1e5 times the tension, so its relative rounding is
+  1e-8 to 2e-7, and 1e-10 to 2e-9 for its other in-plane modes (the other
+  models' columns are at 1e-12 or below).  No interpolant can
+  follow the direct computation closer than it follows itself;
+* a piece that fails is halved, down to ``MIN_WIDTH``; below that it is left
+  to the direct computation.
+
+Pieces never straddle a speed where the direct computation changes its
+structure: the mode count it solves (:data:`.analysis.SOLVED_MODE_LEVELS`),
+found by scanning and bisection.  The fast answer is refused (None: the
+caller computes directly) within 1e-9 of such a speed, on pieces not built or
+not certified, and wherever a decision hangs on a margin smaller than the
+certified error: a screened frequency within ``DECISION_MARGIN`` of a band
+edge, two modes as near as each other to an excitation, or a closed-form
+deviation at its tolerance.  So the shedding assessments (classification,
+band modes, nearest mode) are those of the direct computation.
+
+Pieces are built on demand (:meth:`SpeedTable.build_piece`) and each depends
+on the parameter set alone, not on the order in which they are built, so a
+table gives the same answers however it was filled.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .analysis import (TABLE_STEP, Analysis, _analysis, _in_plane_roots, _no_damping,
+                       _screen_mode_count, _screened_spectrum, check_current, model_spectrum,
+                       solved_mode_count)
+from .equilibrium import (CLOSED_FORM_ANGLE_TOLERANCE, CLOSED_FORM_TENSION_TOLERANCE,
+                          MAX_CURRENT_SPEED, Equilibrium, closed_form_comparison,
+                          closed_form_deviations, solve_equilibrium)
+from .full import SHAPE_POINTS
+from .modes import ModalParameters, modal_parameters
+from .parameters import AnalysisSettings, InfeasibleSystemError, SystemParameters
+from .viv import (DIRECTIONS, ModeFrequencies, SheddingSource, frozen_instance,
+                  required_frequency, screen_with_margin, shedding_excitations)
+
+__all__ = ["SpeedTable", "NODES", "BASE_WIDTH", "MIN_WIDTH", "TOLERANCE", "BUILD_TOLERANCE",
+           "DECISION_MARGIN"]
+
+NODES = 16
+"""Chebyshev points per piece (degree 15)."""
+
+BASE_WIDTH = 0.25
+"""Width of the unrefined pieces [m/s], on a grid from 0 (the same for every order of
+building)."""
+
+MIN_WIDTH = BASE_WIDTH / 64
+"""Narrowest piece [m/s]; a piece that narrow and still not certified is left direct."""
+
+CHECK_POINTS = np.array([-1.0, -0.55, 0.05, 0.6, 1.0])
+"""Where on a piece (-1 its lower end, 1 its upper end) the interpolant is checked."""
+
+TOLERANCE = 1e-9
+"""What the fast path promises against the direct computation, per column, relative to
+``max(|value|, floor)`` (see the module docstring), plus the direct computation's own
+rounding."""
+
+BUILD_TOLERANCE = 1e-10
+"""What the check points must meet: a tenth of TOLERANCE, for the speeds between them."""
+
+DECISION_MARGIN = 1e-8
+"""Relative distance from a band edge (or tie) below which the fast path declines to decide
+(raised to ten times a piece's measured rounding where that is larger)."""
+
+_ROUNDING_STEP = 1e-12       # relative speed step of the rounding probe
+_ROUNDING_SAFETY = 10.0
+_SCAN_STEP = 0.01            # m/s, the scan for changes of the solved mode count
+_WINDOW_MARGIN = 1e-3        # relative widening of the excitation levels' range on a piece
+_WINDOW_NEIGHBOURS = 2       # modes either side of a level taken into a window
+
+
+@dataclass(frozen=True)
+class _Piece:
+    """One certified piece: ``values(x) = T(x) @ coefficients`` on [lower, upper]."""
+
+    lower: float
+    upper: float
+    coefficients: np.ndarray      # (NODES, columns)
+    nan_columns: np.ndarray       # columns that are NaN at every sample (no damping)
+    windows: tuple                # 1-based mode numbers screened, per family (in, out)
+    margin: float                 # DECISION_MARGIN or more (see the module docstring)
+    layout: "_Layout"
+
+    @property
+    def window_lists(self) -> tuple:
+        return self._window_lists
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_window_lists", tuple(w.tolist() for w in self.windows))
+        object.__setattr__(self, "has_nan", bool(self.nan_columns.any()))
+
+
+@dataclass(frozen=True)
+class _Uncertified:
+    """A piece left to the direct computation."""
+
+    lower: float
+    upper: float
+
+
+class _Layout:
+    """Where each published quantity sits in a piece's columns."""
+
+    def __init__(self, points: int, published: int, windows: tuple, shape_widths: tuple):
+        sizes = [("tension", points), ("angle", points), ("curvature", points),
+                 ("horizontal", points), ("vertical", points), ("buoy_drag", 1),
+                 ("angle_deviation", points), ("tension_deviation", points),
+                 ("lambda_squared", 1), ("strain", 1), ("frequency_scale", 1),
+                 ("normal_speed", 1), ("in_plane_hz", published),
+                 ("out_of_plane_hz", published), ("in_plane_damping", published),
+                 ("out_of_plane_damping", published), ("in_plane_window", len(windows[0])),
+                 ("out_of_plane_window", len(windows[1])),
+                 ("in_plane_shapes", shape_widths[0]), ("out_of_plane_shapes", shape_widths[1])]
+        self.slices, start = {}, 0
+        for name, size in sizes:
+            self.slices[name] = slice(start, start + size)
+            start += size
+        self.columns = start
+        # the scalars, in the order _evaluate takes them
+        self.scalars = np.array([self.slices[name].start for name in (
+            "buoy_drag", "lambda_squared", "strain", "frequency_scale", "normal_speed")])
+        self.arc_length = None     # the equilibrium grid, set by _fit
+        # floors of the tolerance (see the module docstring); 0 = relative to the column
+        self.floor = np.zeros(start)
+        for name in ("horizontal", "vertical", "angle", "in_plane_shapes",
+                     "out_of_plane_shapes"):
+            self.floor[self.slices[name]] = 1.0
+        # the closed form's divided differences round to 2e-10 in slow currents: 5e-10 at
+        # the check points, half the promise
+        for name in ("angle_deviation", "tension_deviation"):
+            self.floor[self.slices[name]] = 5.0
+
+
+class SpeedTable:
+    """The fast path for one parameter set and settings (see the module docstring).
+
+    Parameters
+    ----------
+    system : SystemParameters
+    settings : AnalysisSettings
+
+    Raises
+    ------
+    InfeasibleSystemError
+        If the system has no taut equilibrium at any speed (B - W <= m_e g L).
+    """
+
+    def __init__(self, system: SystemParameters, settings: AnalysisSettings) -> None:
+        system.check_feasible()
+        self.system, self.settings = system, settings
+        self.top_speed = _laydown_speed(system)
+        self.breakpoints = _count_changes(system, settings, self.top_speed)
+        edges = sorted(set(np.arange(0.0, self.top_speed, BASE_WIDTH).tolist())
+                       | set(self.breakpoints) | {self.top_speed})
+        self.base_pieces = [(low, high) for low, high in zip(edges, edges[1:]) if high > low]
+        self._lowers = [low for low, _ in self.base_pieces]
+        self._built: dict[int, list] = {}
+        self._piece_lowers: dict[int, list] = {}
+        self.fallbacks = 0       # fast answers refused, see analyze
+        self.answers = 0
+
+    # ----------------------------------------------------------------- building
+    def base_index(self, speed: float) -> int | None:
+        """Index of the base piece holding ``speed`` (None above the table)."""
+        if not 0.0 <= speed <= self.top_speed:
+            return None
+        return max(bisect.bisect_right(self._lowers, speed) - 1, 0)
+
+    def is_built(self, index: int) -> bool:
+        return index in self._built
+
+    @property
+    def complete(self) -> bool:
+        return len(self._built) == len(self.base_pieces)
+
+    def build_piece(self, index: int) -> None:
+        """Build and certify base piece ``index`` (halving where needed); idempotent."""
+        if index in self._built:
+            return
+        low, high = self.base_pieces[index]
+        pieces = []
+        pending = [(low, high)]
+        while pending:
+            low, high = pending.pop()
+            piece = _fit(self.system, self.settings, low, high)
+            if piece is not None:
+                pieces.append(piece)
+            elif high - low <= MIN_WIDTH:
+                pieces.append(_Uncertified(low, high))
+            else:
+                middle = 0.5 * (low + high)
+                pending += [(middle, high), (low, middle)]
+        pieces.sort(key=lambda p: p.lower)
+        self._piece_lowers[index] = [p.lower for p in pieces]
+        self._built[index] = pieces
+
+    def build(self, speeds=None, cancelled=lambda: False) -> None:
+        """Build the pieces holding ``speeds`` (all pieces if None), nearest to the first
+        speed first; stops early when ``cancelled()`` turns true."""
+        if speeds is None:
+            indices = range(len(self.base_pieces))
+        else:
+            indices = sorted({i for i in map(self.base_index, np.asarray(speeds, float).ravel()
+                                             .tolist()) if i is not None})
+        for index in indices:
+            if cancelled():
+                return
+            self.build_piece(index)
+
+    def build_order(self, speed: float) -> list[int]:
+        """Base pieces not built yet, nearest to ``speed`` first (the node's order)."""
+        centre = self.base_index(min(max(speed, 0.0), self.top_speed)) or 0
+        missing = [i for i in range(len(self.base_pieces)) if i not in self._built]
+        return sorted(missing, key=lambda i: (abs(i - centre), i))
+
+    @property
+    def nbytes(self) -> int:
+        """Memory held by the built pieces' coefficients [bytes]."""
+        return sum(p.coefficients.nbytes for pieces in self._built.values() for p in pieces
+                   if isinstance(p, _Piece))
+
+    @property
+    def uncertified_width(self) -> float:
+        """Total width of the built pieces left to the direct computation [m/s]."""
+        return sum(p.upper - p.lower for pieces in self._built.values() for p in pieces
+                   if isinstance(p, _Uncertified))
+
+    # --------------------------------------------------------------- answering
+    def analyze(self, current_east: float, current_north: float = 0.0) -> Analysis | None:
+        """The update :func:`.analysis.analyze` gives, from the table; None where the table
+        cannot certify it (the caller computes directly).  Raises as ``analyze`` for an
+        invalid current."""
+        speed = check_current(current_east, current_north)
+        piece = self._piece(speed)
+        if piece is None:
+            self.fallbacks += 1
+            return None
+        result = _evaluate(self.system, self.settings, piece, float(current_east),
+                           float(current_north), speed)
+        if result is None:
+            self.fallbacks += 1
+        else:
+            self.answers += 1
+        return result
+
+    def _piece(self, speed: float):
+        index = self.base_index(speed)
+        if index is None or index not in self._built or speed >= self.top_speed:
+            return None
+        for breakpoint in self.breakpoints:
+            if abs(speed - breakpoint) <= 1e-9 * breakpoint:
+                return None
+        pieces = self._built[index]
+        piece = pieces[max(bisect.bisect_right(self._piece_lowers[index], speed) - 1, 0)]
+        return piece if isinstance(piece, _Piece) else None
+
+
+# ------------------------------------------------------------------- the domain
+def _feasible(system: SystemParameters, speed: float) -> bool:
+    try:
+        solve_equilibrium(system, speed)
+    except InfeasibleSystemError:
+        return False
+    return True
+
+
+def _laydown_speed(system: SystemParameters) -> float:
+    """Highest speed of the table: 10 m/s, or just below the speed that lays the cable down."""
+    if _feasible(system, MAX_CURRENT_SPEED):
+        return MAX_CURRENT_SPEED
+    low, high = 0.0, MAX_CURRENT_SPEED
+    while high - low > 1e-12 * high:
+        middle = 0.5 * (low + high)
+        low, high = (middle, high) if _feasible(system, middle) else (low, middle)
+    return low * (1.0 - 1e-9)
+
+
+def _solved_count(system, settings, speed) -> int:
+    """The mode count the direct computation solves at ``speed`` (0 for taut: its roots
+    do not depend on how many are solved)."""
+    if settings.model == "taut":
+        return 0
+    equilibrium = solve_equilibrium(system, speed)
+    modal = modal_parameters(system, equilibrium)
+    sources = shedding_excitations(system, equilibrium, settings)
+    return solved_mode_count(settings, _screen_mode_count(system, settings, equilibrium, modal,
+                                                          sources))
+
+
+def _count_changes(system, settings, top_speed) -> list[float]:
+    """Speeds where the solved mode count changes, to 1e-13 (a scan at _SCAN_STEP, then
+    bisection)."""
+    if settings.model == "taut":
+        return []
+    grid = np.append(np.arange(0.0, top_speed, _SCAN_STEP), top_speed).tolist()
+    counts = [_solved_count(system, settings, speed) for speed in grid]
+    changes = []
+    for (low, high), (before, after) in zip(zip(grid, grid[1:]), zip(counts, counts[1:])):
+        if before == after:
+            continue
+        while high - low > 1e-13 * high:
+            middle = 0.5 * (low + high)
+            if _solved_count(system, settings, middle) == before:
+                low = middle
+            else:
+                high = middle
+        changes.append(high)
+    return changes
+
+
+# ------------------------------------------------------------------- sampling
+@dataclass(frozen=True)
+class _Sample:
+    """What the direct computation gives at one speed, before the windows are chosen."""
+
+    speed: float
+    equilibrium: Equilibrium
+    modal: ModalParameters
+    deviations: tuple
+    sources: tuple
+    hz: tuple                 # all modes up to the piece's need, per family
+    damping: tuple            # published modes
+    shapes: tuple | None
+
+
+def _sample(system, settings, speed, count, needed) -> _Sample:
+    equilibrium = solve_equilibrium(system, speed)
+    modal = modal_parameters(system, equilibrium)
+    sources = shedding_excitations(system, equilibrium, settings)
+    published = settings.mode_count
+    if settings.model == "taut":
+        size = max(needed, published)
+        solver = _in_plane_roots(system.mass_ratio, -(-size // TABLE_STEP) * TABLE_STEP)
+        numbers = np.arange(1, size + 1)
+        scale = modal.frequency_scale
+        hz = (solver(modal.lambda_squared, modal.strain, numbers) * scale,
+              solver.out_of_plane[:size] * scale)
+        damping = (_no_damping(published),) * 2
+        shapes = None
+    else:
+        hz, damping, shapes = model_spectrum(system, settings, equilibrium,
+                                             modal.frequency_scale, count)
+        hz = tuple(_screened_spectrum(values, needed) for values in hz)
+        damping = tuple(values[:published] for values in damping)
+    return _Sample(speed, equilibrium, modal, closed_form_deviations(system, equilibrium),
+                   sources, hz, damping, shapes)
+
+
+def _needed_modes(system, settings, speed) -> int:
+    """Modes per family the screen can need at ``speed`` (as the direct computation)."""
+    equilibrium = solve_equilibrium(system, speed)
+    modal = modal_parameters(system, equilibrium)
+    sources = shedding_excitations(system, equilibrium, settings)
+    if settings.model == "taut":
+        highest = required_frequency(sources, settings.band) / modal.frequency_scale
+        return max(settings.mode_count, int(highest / math.pi) + 6)
+    return _screen_mode_count(system, settings, equilibrium, modal, sources)
+
+
+def _excitations(settings, sources) -> list[tuple[int, float]]:
+    """(family index, excitation [Hz]) of each source and direction, as the screen has them."""
+    family_index = {"in_plane": 0, "out_of_plane": 1}
+    return [(family_index[family], multiple * float(item.shedding_hz))
+            for item in sources for _, family, multiple in DIRECTIONS]
+
+
+def _windows(settings, samples) -> tuple:
+    """1-based mode numbers per family that hold every band edge and excitation on the piece."""
+    band = settings.band
+    levels = [[], []]
+    per_sample = [_excitations(settings, sample.sources) for sample in samples]
+    for column in range(len(per_sample[0])):
+        family = per_sample[0][column][0]
+        values = np.array([row[column][1] for row in per_sample])
+        for factor in (1.0 - band, 1.0, 1.0 + band):
+            levels[family].append((factor * values.min() * (1.0 - _WINDOW_MARGIN),
+                                   factor * values.max() * (1.0 + _WINDOW_MARGIN)))
+    windows = []
+    for family in (0, 1):
+        chosen = set()
+        for sample in samples:
+            hz = sample.hz[family]
+            for low, high in levels[family]:
+                first = int(np.searchsorted(hz, low)) - _WINDOW_NEIGHBOURS
+                last = int(np.searchsorted(hz, high)) + _WINDOW_NEIGHBOURS
+                chosen.update(range(max(first, 0), min(last, len(hz) - 1) + 1))
+        windows.append(np.array(sorted(chosen), dtype=int) + 1)
+    return tuple(windows)
+
+
+def _row(layout: _Layout, sample: _Sample, windows, published) -> np.ndarray:
+    equilibrium = sample.equilibrium
+    row = np.empty(layout.columns)
+    put = layout.slices
+    for name in ("tension", "angle", "curvature", "horizontal", "vertical"):
+        row[put[name]] = getattr(equilibrium, name)
+    row[put["buoy_drag"]] = equilibrium.buoy_drag
+    row[put["angle_deviation"]], row[put["tension_deviation"]] = sample.deviations
+    modal = sample.modal
+    row[put["lambda_squared"]] = modal.lambda_squared
+    row[put["strain"]] = modal.strain
+    row[put["frequency_scale"]] = modal.frequency_scale
+    row[put["normal_speed"]] = sample.sources[0].flow_speed
+    for index, family in enumerate(("in_plane", "out_of_plane")):
+        row[put[f"{family}_hz"]] = sample.hz[index][:published]
+        row[put[f"{family}_damping"]] = sample.damping[index]
+        row[put[f"{family}_window"]] = sample.hz[index][windows[index] - 1]
+        if sample.shapes is not None:
+            row[put[f"{family}_shapes"]] = sample.shapes[index].ravel()
+    return row
+
+
+def _chebyshev(x) -> np.ndarray:
+    """T_0..T_{NODES-1} at x (rows)."""
+    return np.cos(np.multiply.outer(np.arccos(np.clip(x, -1.0, 1.0)), np.arange(NODES)))
+
+
+_NODE_X = np.cos(math.pi * (np.arange(NODES) + 0.5) / NODES)
+_FIT = 2.0 / NODES * _chebyshev(_NODE_X).T
+_FIT[0] *= 0.5
+
+
+def _speeds(low, high, x):
+    return low + (high - low) * 0.5 * (np.asarray(x) + 1.0)
+
+
+def _aligned(samples):
+    """The samples' mode shapes with signs that follow the first sample's (smooth in V)."""
+    if samples[0].shapes is None:
+        return samples
+    reference = samples[0].shapes
+    aligned = []
+    for sample in samples:
+        shapes = tuple(s * np.sign(np.sum(s * r, axis=1, keepdims=True) + 0.0)
+                       for s, r in zip(sample.shapes, reference))
+        aligned.append(_Sample(sample.speed, sample.equilibrium, sample.modal,
+                               sample.deviations, sample.sources, sample.hz, sample.damping,
+                               shapes))
+    return aligned
+
+
+def _fit(system, settings, low, high) -> _Piece | None:
+    """The certified piece on [low, high], or None if it misses the tolerance."""
+    node_speeds = _speeds(low, high, _NODE_X).tolist()
+    check_speeds = _speeds(low, high, CHECK_POINTS).tolist()
+    middle = 0.5 * (low + high)
+    # each check point again a rounding step away: how far the direct computation
+    # differs from itself there
+    probe_speeds = [speed * (1.0 + _ROUNDING_STEP) + _ROUNDING_STEP for speed in check_speeds]
+    all_speeds = node_speeds + check_speeds + probe_speeds
+    count = 0 if settings.model == "taut" else _solved_count(system, settings, middle)
+    needed = max(_needed_modes(system, settings, speed) for speed in (low, middle, high))
+    needed = max(needed, settings.mode_count)
+    try:
+        samples = [_sample(system, settings, speed, count, needed) for speed in all_speeds]
+    except InfeasibleSystemError:
+        return None
+    samples = _aligned(samples)
+    windows = _windows(settings, samples[:NODES + len(CHECK_POINTS)])
+    published = settings.mode_count
+    shapes = samples[0].shapes
+    layout = _Layout(len(samples[0].equilibrium.arc_length), published, windows,
+                     (0, 0) if shapes is None else tuple(s.size for s in shapes))
+    layout.arc_length = samples[0].equilibrium.arc_length
+    rows = np.array([_row(layout, sample, windows, published) for sample in samples])
+    nan = np.isnan(rows)
+    nan_columns = nan.all(axis=0)
+    if np.any(nan & ~nan_columns):        # a damping ratio that comes and goes
+        return None
+    rows[:, nan_columns] = 0.0
+    nodes, checks = rows[:NODES], rows[NODES:NODES + len(CHECK_POINTS)]
+    probes = rows[NODES + len(CHECK_POINTS):]
+    coefficients = _FIT @ nodes
+    scale = np.maximum(np.abs(rows).max(axis=0) * 1e-6, layout.floor)
+    rounding = _ROUNDING_SAFETY * np.abs(probes - checks).max(axis=0)
+    error = np.abs(_chebyshev(CHECK_POINTS) @ coefficients - checks)
+    allowed = BUILD_TOLERANCE * np.maximum(np.abs(checks), scale) + rounding
+    if np.any(error > allowed):
+        return None
+    windows_hz = np.concatenate([rows[:, layout.slices["in_plane_window"]],
+                                 rows[:, layout.slices["out_of_plane_window"]]], axis=1)
+    window_rounding = np.concatenate([rounding[layout.slices["in_plane_window"]],
+                                      rounding[layout.slices["out_of_plane_window"]]])
+    relative = window_rounding / np.maximum(np.abs(windows_hz).min(axis=0), 1e-300)
+    margin = max(DECISION_MARGIN, 10.0 * float(relative.max(initial=0.0)))
+    coefficients.flags.writeable = False
+    return _Piece(low, high, coefficients, nan_columns, windows, margin, layout)
+
+
+# ------------------------------------------------------------------ answering
+def _evaluate(system, settings, piece, current_east, current_north, speed):
+    """The analysis at ``speed`` from ``piece``, or None where a decision is too close."""
+    at = piece.layout.slices
+    x = (2.0 * speed - piece.lower - piece.upper) / (piece.upper - piece.lower)
+    values = np.cos(np.arccos(min(max(x, -1.0), 1.0)) * _ORDERS) @ piece.coefficients
+    if piece.has_nan:
+        values[piece.nan_columns] = np.nan
+    values.flags.writeable = False           # and so are the views the analysis holds
+    closed_form = closed_form_comparison(system, values[at["angle_deviation"]],
+                                         values[at["tension_deviation"]])
+    if (abs(closed_form.angle_deviation - CLOSED_FORM_ANGLE_TOLERANCE) <= DECISION_MARGIN
+            or abs(closed_form.tension_deviation - CLOSED_FORM_TENSION_TOLERANCE)
+            <= DECISION_MARGIN):
+        return None
+    scalars = values[piece.layout.scalars].tolist()
+    buoy_drag, lambda_squared, strain, frequency_scale, normal_speed = scalars
+    cable, buoy = system.cable.diameter, system.buoy.diameter
+    sources = (SheddingSource("cable", cable, normal_speed,
+                              settings.strouhal_cable * normal_speed / cable),
+               SheddingSource("buoy", buoy, speed, settings.strouhal_buoy * speed / buoy))
+    shedding, margin = screen_with_margin(
+        sources, settings.band,
+        ModeFrequencies(piece.window_lists[0], values[at["in_plane_window"]].tolist()),
+        ModeFrequencies(piece.window_lists[1], values[at["out_of_plane_window"]].tolist()))
+    if margin <= piece.margin:
+        return None
+    tension, curvature = values[at["tension"]], values[at["curvature"]]
+    equilibrium = frozen_instance(Equilibrium, {
+        "speed": speed, "arc_length": piece.layout.arc_length, "tension": tension,
+        "angle": values[at["angle"]], "curvature": curvature,
+        "horizontal": values[at["horizontal"]], "vertical": values[at["vertical"]],
+        "buoy_drag": buoy_drag})
+    modal = frozen_instance(ModalParameters, {
+        "tension": float(tension[-1]), "curvature": float(curvature[-1]),
+        "lambda_squared": lambda_squared, "mass_ratio": system.mass_ratio, "strain": strain,
+        "frequency_scale": frequency_scale})
+    shapes = None
+    if settings.model == "full":
+        # up to sign (MAC, all they are used for, is blind to it): no normalisation to pay
+        shapes = (values[at["in_plane_shapes"]].reshape(-1, 2 * SHAPE_POINTS),
+                  values[at["out_of_plane_shapes"]].reshape(-1, SHAPE_POINTS))
+        damping = values[at["in_plane_damping"]], values[at["out_of_plane_damping"]]
+    else:
+        damping = (_no_damping(settings.mode_count),) * 2
+    return _analysis(system, settings, current_east, current_north, equilibrium, closed_form,
+                     modal, values[at["in_plane_hz"]], values[at["out_of_plane_hz"]], shedding,
+                     damping, shapes)
+
+
+_ORDERS = np.arange(NODES, dtype=float)

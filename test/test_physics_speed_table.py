@@ -1,0 +1,210 @@
+"""The fast path (physics.speed_table) against the direct computation it tabulates.
+
+Thousands of random speeds over three models and three parameter sets, among
+them speeds next to the laydown and inside the veering of the axial mode: every
+published number within 1e-9 of the direct computation (relative, 1e-9 m for
+positions), every shedding assessment identical, and the refusals counted.
+The exceptions are measured, not hidden: the full model's in-plane mode 1 (and
+its damping ratio), which the direct computation itself only gives to about
+1e-7 (a dense eigenproblem whose axial stiffness is 1e5 times the tension),
+bound 5e-7 (measured worst 1.7e-7); the full model's other in-plane frequencies and damping ratios
+(measured worst 1.7e-9 against a rounding of the direct computation up to 1e-9),
+bound 1e-8.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from cable_buoy_ros.physics import (AnalysisSettings, InfeasibleSystemError, SystemParameters,
+                                    analyze, modal_assurance)
+from cable_buoy_ros.physics.speed_table import MIN_WIDTH, SpeedTable
+from cable_buoy_ros.physics.viv import (ModeFrequencies, SheddingSource, screen_vortex_shedding,
+                                        screen_with_margin)
+
+TABLE1 = SystemParameters()
+# 60 m of the Table 1 cable under a buoy with R_w = 1.2: the current lays it down at 0.8 m/s
+# (with R_w = 5, as Table 1, the anchor angle stays positive up to 10 m/s)
+NEAR_LAYDOWN = replace(TABLE1, cable=replace(TABLE1.cable, length=60.0),
+                       buoy=replace(TABLE1.buoy, volume=0.09))
+
+ASSESSMENT_FIELDS = ("source", "direction", "mode_family", "band_modes", "nearest_mode",
+                     "classification")
+ASSESSMENT_NUMBERS = ("shedding_hz", "excitation_hz", "flow_speed", "nearest_hz",
+                      "frequency_ratio", "reduced_velocity")
+
+
+def _relative(fast, direct, floor=0.0):
+    fast, direct = np.asarray(fast, float), np.asarray(direct, float)
+    same_nan = np.isnan(fast) == np.isnan(direct)
+    assert same_nan.all()
+    keep = ~np.isnan(direct)
+    if not keep.any():
+        return 0.0
+    return float(np.max(np.abs(fast[keep] - direct[keep])
+                        / np.maximum(np.abs(direct[keep]), floor)))
+
+
+def _errors(fast, direct) -> dict[str, float]:
+    """Worst error of each published group (relative; metres for positions)."""
+    fe, de = fast.equilibrium, direct.equilibrium
+    errors = {
+        "tension": _relative(fe.tension, de.tension),
+        "angle": _relative(fe.angle, de.angle, 1.0),
+        "curvature": _relative(fe.curvature, de.curvature, 1e-6 * np.abs(de.curvature).max()),
+        "positions [m]": float(max(np.abs(fast.shape_enu - direct.shape_enu).max(),
+                                   np.abs(fast.buoy_position_inextensible
+                                          - direct.buoy_position_inextensible).max())),
+        "anchor load": _relative(fast.anchor_load_enu, direct.anchor_load_enu,
+                                 np.abs(direct.anchor_load_enu).max()),
+        "closed form": max(abs(fast.closed_form.angle_deviation
+                               - direct.closed_form.angle_deviation),
+                           abs(fast.closed_form.tension_deviation
+                               - direct.closed_form.tension_deviation)),
+        "modal": max(_relative(getattr(fast.modal, name), getattr(direct.modal, name))
+                     for name in ("tension", "lambda_squared", "strain", "frequency_scale")),
+        "out-of-plane hz": _relative(fast.out_of_plane_hz, direct.out_of_plane_hz),
+        "in-plane hz above mode 1": _relative(fast.in_plane_hz[1:], direct.in_plane_hz[1:]),
+        "in-plane hz mode 1": _relative(fast.in_plane_hz[:1], direct.in_plane_hz[:1]),
+        "damping above in-plane mode 1": max(
+            _relative(fast.in_plane_damping_ratio[1:], direct.in_plane_damping_ratio[1:], 1e-6),
+            _relative(fast.out_of_plane_damping_ratio, direct.out_of_plane_damping_ratio,
+                      1e-6)),
+        "damping in-plane mode 1": _relative(fast.in_plane_damping_ratio[:1],
+                                             direct.in_plane_damping_ratio[:1], 1e-6),
+        "screen numbers": max(_relative([getattr(a, name) for name in ASSESSMENT_NUMBERS],
+                                        [getattr(b, name) for name in ASSESSMENT_NUMBERS], 1e-6)
+                              for a, b in zip(fast.shedding, direct.shedding)),
+    }
+    assert fast.closed_form.valid == direct.closed_form.valid
+    for a, b in zip(fast.shedding, direct.shedding, strict=True):
+        assert [getattr(a, name) for name in ASSESSMENT_FIELDS] == \
+            [getattr(b, name) for name in ASSESSMENT_FIELDS]
+    if direct.mode_shapes is not None:
+        # the shapes serve the modal assurance criterion, which is blind to their sign
+        errors["shapes: 1 - MAC"] = max(float(np.max(1.0 - np.diag(modal_assurance(f, d))))
+                                        for f, d in zip(fast.mode_shapes, direct.mode_shapes))
+    return errors
+
+
+BOUNDS = {"in-plane hz mode 1": 5e-7, "damping in-plane mode 1": 5e-7,
+          "damping above in-plane mode 1": 1e-8, "in-plane hz above mode 1": 1e-8,
+          "screen numbers": 5e-7}   # the nearest mode may be in-plane mode 1
+
+
+def _compare(system, settings, speeds, seed):
+    table = SpeedTable(system, settings)
+    table.build(speeds)
+    rng = np.random.default_rng(seed)
+    worst: dict[str, float] = {}
+    answered, refused = 0, []
+    for speed in speeds:
+        heading = rng.uniform(-math.pi, math.pi)
+        east, north = speed * math.cos(heading), speed * math.sin(heading)
+        fast = table.analyze(east, north)
+        try:
+            direct = analyze(system, east, north, settings)
+        except InfeasibleSystemError:
+            assert fast is None, "the fast path answered past the laydown"
+            continue
+        if fast is None:
+            refused.append(speed)
+            continue
+        answered += 1
+        for name, error in _errors(fast, direct).items():
+            worst[name] = max(worst.get(name, 0.0), error)
+    for name, error in worst.items():
+        bound = BOUNDS.get(name, 1e-9) if settings.model == "full" else 1e-9
+        assert error <= bound, (name, error)
+    return table, answered, refused, worst
+
+
+@pytest.mark.parametrize("model, count, top", [("taut", 1000, 2.5),
+                                               ("variable_tension", 700, 2.5),
+                                               ("full", 200, 1.2)])
+def test_fast_path_equals_the_direct_computation_on_random_speeds(model, count, top):
+    settings = AnalysisSettings(model=model)
+    speeds = np.random.default_rng(7).uniform(0.0, top, count)
+    table, answered, refused, worst = _compare(TABLE1, settings, speeds, seed=8)
+    # refused: at band edges and ties, and where pieces are not certified
+    assert len(refused) <= 0.05 * count, (len(refused), worst)
+    assert answered + len(refused) == count
+    assert table.nbytes < 8_000_000
+
+
+@pytest.mark.parametrize("model", ["taut", "variable_tension", "full"])
+def test_fast_path_next_to_the_laydown(model):
+    settings = AnalysisSettings(model=model, mode_count=4)
+    table = SpeedTable(NEAR_LAYDOWN, settings)
+    laydown = table.top_speed
+    assert 0.5 < laydown < 2.5
+    with pytest.raises(InfeasibleSystemError):
+        analyze(NEAR_LAYDOWN, laydown * (1.0 + 1e-6), 0.0, settings)
+    analyze(NEAR_LAYDOWN, laydown, 0.0, settings)
+    speeds = np.concatenate([laydown * (1.0 - np.geomspace(1e-10, 0.3, 150)),
+                             laydown * (1.0 + np.geomspace(1e-10, 1e-3, 20))])
+    table, answered, refused, _ = _compare(NEAR_LAYDOWN, settings, speeds, seed=9)
+    assert answered >= 20
+    # what the table leaves to the direct computation is next to the laydown, and narrow
+    # (the relative angle deviation of the closed form grows without bound there)
+    assert table.uncertified_width <= 16 * MIN_WIDTH
+    assert min(refused) >= laydown - 16 * MIN_WIDTH
+
+
+def test_fast_path_through_the_veering_of_the_axial_mode():
+    """In-plane modes 11 and 12 veer near 0.8 m/s (test_physics_full)."""
+    settings = AnalysisSettings(model="full", mode_count=12)
+    speeds = np.random.default_rng(10).uniform(0.7, 0.95, 300)
+    _, answered, refused, _ = _compare(TABLE1, settings, speeds, seed=11)
+    assert answered >= 250, len(refused)
+
+
+def test_a_table_answers_the_same_however_it_was_built():
+    settings = AnalysisSettings(model="variable_tension")
+    forward, backward = SpeedTable(TABLE1, settings), SpeedTable(TABLE1, settings)
+    speeds = [0.3, 0.9, 1.6]
+    forward.build(speeds)
+    backward.build(speeds[::-1])
+    for speed in np.linspace(0.26, 1.7, 40):
+        a, b = forward.analyze(speed, 0.1), backward.analyze(speed, 0.1)
+        assert (a is None) == (b is None)
+        if a is not None:
+            np.testing.assert_array_equal(a.in_plane_hz, b.in_plane_hz)
+            np.testing.assert_array_equal(a.equilibrium.vertical, b.equilibrium.vertical)
+    # not built: refused (the caller computes directly)
+    assert SpeedTable(TABLE1, settings).analyze(1.0, 0.0) is None
+
+
+def test_screen_of_one_current_equals_the_array_screen():
+    """screen_vortex_shedding takes one current by bisection and many with arrays: the same
+    floating-point tests, so the same results, also at exact band edges and ties."""
+    rng = np.random.default_rng(12)
+    band = 0.2
+    for trial in range(300):
+        modes = np.arange(1, 41)
+        hz = np.sort(rng.uniform(0.0, 10.0, 40))
+        shedding = rng.uniform(0.0, 5.0, 2)
+        if trial % 3 == 0:                         # an excitation exactly at a band edge
+            shedding[0] = hz[rng.integers(40)] / (1.0 + band)
+        if trial % 5 == 0:                         # a tie between two modes
+            shedding[1] = 0.5 * (hz[10] + hz[11]) / 2.0
+        if trial % 7 == 0:
+            shedding[:] = 0.0
+        sources = tuple(SheddingSource(name, 0.5, 1.0, float(value))
+                        for name, value in zip(("cable", "buoy"), shedding))
+        batch = tuple(SheddingSource(s.source, s.diameter, np.array([s.flow_speed] * 2),
+                                     np.array([s.shedding_hz] * 2)) for s in sources)
+        one = screen_vortex_shedding(sources, band, ModeFrequencies(modes, hz),
+                                     ModeFrequencies(modes, hz[::-1].copy()[::-1]))
+        rows = screen_vortex_shedding(batch, band, ModeFrequencies(modes, np.tile(hz, (2, 1))),
+                                      ModeFrequencies(modes, np.tile(hz, (2, 1))))
+        assert one == rows[0] == rows[1]
+        assessments, margin = screen_with_margin(sources, band, ModeFrequencies(modes, hz),
+                                                 ModeFrequencies(modes, hz))
+        assert assessments == one
+        if trial % 7 and trial % 3 == 0:
+            assert margin < 1e-15

@@ -7,7 +7,15 @@ deadband of the previous) and times until the node's
 ``~/in_plane_frequencies`` for it arrives (reliable, transient local), for
 each frequency model.  The next current is sent once the node is idle again
 (its last output, ``~/out_of_plane_damping_ratios``, arrived), unless ``--back-to-back``.  The
-first ``--warmup`` changes are discarded.
+first ``--warmup`` changes are discarded.  The node prepares its fast path
+(``physics.SpeedTable``) in the background; the timing starts once its status says
+the fast path answered every current of a round of the 21 speeds used (so the
+figures are those of a prepared node; ``--no-prepare`` times from the start).
+
+For scale, ``relay`` in the same run is a bare rclpy node that subscribes to the
+current and publishes one Float64MultiArray on ``~/in_plane_frequencies`` and one on
+``~/out_of_plane_damping_ratios`` per current: the floor of any rclpy node on this
+path.
 
     .venv/bin/python benchmarks/bench_node_latency.py [--changes 500] [--domain 97]
 
@@ -31,6 +39,28 @@ sys.path.insert(0, str(REPO))
 
 MODELS = ("taut", "variable_tension", "full")
 
+RELAY = """
+import rclpy
+from geometry_msgs.msg import TwistStamped
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from std_msgs.msg import Float64MultiArray
+rclpy.init()
+node = rclpy.create_node("mooring_monitor")
+latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+first = node.create_publisher(Float64MultiArray, "~/in_plane_frequencies", latched)
+last = node.create_publisher(Float64MultiArray, "~/out_of_plane_damping_ratios", latched)
+def relay(msg):
+    out = Float64MultiArray(data=[msg.twist.linear.x] * 6)
+    first.publish(out)
+    last.publish(out)
+node.create_subscription(TwistStamped, "current", relay, qos_profile_sensor_data)
+try:
+    rclpy.spin(node)
+except KeyboardInterrupt:
+    pass
+"""
+
 
 def _node_env(domain: int) -> dict:
     env = dict(os.environ)
@@ -48,17 +78,22 @@ def _percentile(values: list[float], q: float) -> float:
 
 
 def measure(model: str, changes: int, warmup: int, domain: int,
-            back_to_back: bool = False) -> list[float]:
+            back_to_back: bool = False, prepare: bool = True) -> list[float]:
     import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import TwistStamped
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
     from std_msgs.msg import Float64MultiArray
 
-    command = [sys.executable, "-m", "cable_buoy_ros.ros.mooring_monitor", "--ros-args",
-               "--params-file", str(REPO / "config" / "table1.yaml"),
-               "-p", f"modes.model:={model}", "-p", "stale_timeout:=600.0",
-               "--log-level", "warn"]
+    if model == "relay":
+        command = [sys.executable, "-c", RELAY]
+        prepare = False
+    else:
+        command = [sys.executable, "-m", "cable_buoy_ros.ros.mooring_monitor", "--ros-args",
+                   "--params-file", str(REPO / "config" / "table1.yaml"),
+                   "-p", f"modes.model:={model}", "-p", "stale_timeout:=600.0",
+                   "--log-level", "warn"]
     node_process = subprocess.Popen(command, env=_node_env(domain), cwd=str(REPO),
                                     stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     context = rclpy.Context()
@@ -78,6 +113,15 @@ def measure(model: str, changes: int, warmup: int, domain: int,
         lambda msg: finished.append(time.perf_counter()),
         QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                    durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    answers: list[int] = []
+
+    def on_diagnostics(msg):
+        for status in msg.status:
+            for pair in status.values:
+                if pair.key == "fast path answers":
+                    answers.append(int(pair.value.split("/")[0]))
+    node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics,
+                             QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
     publisher = node.create_publisher(TwistStamped, "/current", qos_profile_sensor_data)
     try:
         deadline = time.monotonic() + 60.0
@@ -88,22 +132,45 @@ def measure(model: str, changes: int, warmup: int, domain: int,
             executor.spin_once(timeout_sec=0.05)
         latencies = []
         msg = TwistStamped()
-        for i in range(changes + warmup):
+
+        def send(i):
             # 0.2 .. 1.2 m/s, consecutive values 0.05 m/s or more apart (deadband 0.005)
             msg.twist.linear.x = 0.2 + 0.05 * ((i * 7) % 21)
             msg.twist.linear.y = 0.01 * (i % 3)
             stamp = (i + 1) * 1_000_000
             msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
+            publisher.publish(msg)
+
+        sent_count = 0
+        deadline = time.monotonic() + 900.0
+        while prepare:
+            # a round of the 21 speeds, one every 50 ms, then a status to read
+            before = answers[-1] if answers else 0
+            for _ in range(21):
+                send(sent_count)
+                sent_count += 1
+                end = time.perf_counter() + 0.05
+                while time.perf_counter() < end:
+                    executor.spin_once(timeout_sec=0.01)
+            end = time.perf_counter() + 1.5          # diagnostic_updater.period + slack
+            count = len(answers)
+            while len(answers) == count and time.perf_counter() < end:
+                executor.spin_once(timeout_sec=0.05)
+            if answers and answers[-1] - before >= 21:
+                break
+            if time.monotonic() > deadline:
+                raise RuntimeError("the fast path was not ready after 900 s")
+        for i in range(sent_count, sent_count + changes + warmup):
             before, finished_before = len(received), len(finished)
             sent = time.perf_counter()
-            publisher.publish(msg)
+            send(i)
             limit = sent + 5.0
             while len(received) == before:
                 if time.perf_counter() > limit:   # best effort: a lost sample, send the next
                     break
                 executor.spin_once(timeout_sec=0.01)
             else:
-                if i >= warmup:
+                if i >= sent_count + warmup:
                     latencies.append(received[before] - sent)
             # the damping ratios are the last of an analysis's outputs: the node is idle
             while not back_to_back and len(finished) == finished_before and \
@@ -128,7 +195,10 @@ def main(argv=None) -> int:
     parser.add_argument("--warmup", type=int, default=20, help="discarded first changes")
     default_domain = int(os.environ.get("CABLE_BUOY_DOMAIN_BASE", "10")) + 77
     parser.add_argument("--domain", type=int, default=default_domain, help="ROS_DOMAIN_ID")
-    parser.add_argument("--models", nargs="+", default=list(MODELS), choices=MODELS)
+    parser.add_argument("--models", nargs="+", default=["relay", *MODELS],
+                        choices=["relay", *MODELS])
+    parser.add_argument("--no-prepare", action="store_true",
+                        help="time from the start, while the fast path is being prepared")
     parser.add_argument("--back-to-back", action="store_true",
                         help="send the next current as soon as the frequencies arrive, not "
                              "when the node is idle again (includes the previous update's tail)")
@@ -138,7 +208,7 @@ def main(argv=None) -> int:
     print(f"{'model':<18}{'n':>6}{'median ms':>12}{'p90 ms':>10}{'p99 ms':>10}{'max ms':>10}")
     for model in args.models:
         latencies = [1e3 * v for v in measure(model, args.changes, args.warmup, args.domain,
-                                               args.back_to_back)]
+                                               args.back_to_back, not args.no_prepare)]
         if not latencies:
             print(f"{model:<18}{0:>6}  no samples")
             continue

@@ -5,8 +5,10 @@
 from the :class:`~cable_buoy_ros.physics.SpeedTable` of the parameter set in use
 where the table is built and certifies the answer, and computes directly
 otherwise.  :meth:`FastPathAnalyzer.prepare_step` builds one more piece of that
-table, nearest the latest current first; the node calls it on a thread of its
-own, so currents keep being answered (directly) while the table is prepared.  A
+table: the piece of a speed the node has been asked for, or a neighbour of
+one (``NEIGHBOURS`` either side), so the work follows the currents actually met
+and stops when they are covered.  The node calls it on a thread of its own, so
+currents keep being answered (directly) while the table is prepared.  A
 parameter change replaces the target: the table of the old parameters is
 dropped (one table is kept, so memory stays bounded) and preparation starts
 again for the new ones.
@@ -20,7 +22,13 @@ import threading
 from cable_buoy_ros import physics
 from cable_buoy_ros.physics import InfeasibleSystemError
 
-__all__ = ["FastPathAnalyzer"]
+__all__ = ["FastPathAnalyzer", "NEIGHBOURS"]
+
+NEIGHBOURS = 1
+"""Base pieces prepared either side of each piece a current fell in."""
+
+WANTED_LIMIT = 16
+"""Uncovered speeds remembered for preparation (the newest)."""
 
 
 class FastPathAnalyzer:
@@ -29,7 +37,7 @@ class FastPathAnalyzer:
     def __init__(self) -> None:
         self._lock = threading.Condition()
         self._target: tuple | None = None      # (system, settings) of the latest analysis
-        self._speed = 0.0
+        self._wanted: list[float] = []         # speeds met, newest last, not yet covered
         self._table: physics.SpeedTable | None = None
         self._infeasible: tuple | None = None  # a target without a table (no equilibrium)
         self.fast_answers = 0
@@ -37,20 +45,35 @@ class FastPathAnalyzer:
 
     def __call__(self, system, east: float, north: float, settings):
         table = self._table
-        with self._lock:
-            if self._target != (system, settings):
-                self._target = (system, settings)
-                self._lock.notify_all()
-            speed = math.hypot(east, north)
-            if math.isfinite(speed):
-                self._speed = speed
         if table is not None and table.system == system and table.settings == settings:
             result = table.analyze(east, north)
             if result is not None:
                 self.fast_answers += 1
                 return result
+            covered = table.is_built(table.base_index(math.hypot(east, north)) or 0)
+        else:
+            covered = False
+        with self._lock:
+            if self._target != (system, settings):
+                self._target, self._wanted = (system, settings), []
+            speed = math.hypot(east, north)
+            if not covered and math.isfinite(speed):
+                # the newest speeds first; a storm of currents keeps only the latest few
+                self._wanted = self._wanted[-(WANTED_LIMIT - 1):] + [speed]
+                self._lock.notify_all()
         self.direct_answers += 1
         return physics.analyze(system, east, north, settings)
+
+    def status_values(self) -> list[tuple[str, str]]:
+        """The fast path's state for the diagnostic status."""
+        table = self._table
+        if table is None or (table.system, table.settings) != self._target:
+            pieces = "none"
+        else:
+            pieces = f"{table.built_count} of {len(table.base_pieces)} built"
+        return [("fast path pieces", pieces),
+                ("fast path answers", f"{self.fast_answers}/"
+                                      f"{self.fast_answers + self.direct_answers}")]
 
     @property
     def table(self) -> physics.SpeedTable | None:
@@ -67,19 +90,16 @@ class FastPathAnalyzer:
             self._lock.notify_all()
 
     def _has_work(self) -> bool:
-        table = self._table
-        if self._target is None or self._target == self._infeasible:
-            return False
-        if table is None or (table.system, table.settings) != self._target:
-            return True
-        return not table.complete
+        return bool(self._wanted) and self._target != self._infeasible
 
     def prepare_step(self) -> bool:
-        """Build the next piece for the latest parameter set; False if there was nothing to
-        do.  A table of older parameters is dropped first."""
+        """Build the next piece for the latest parameter set (the newest speed met that no
+        piece covers, then its neighbours); False if there was nothing to do.  A table of
+        older parameters is dropped first."""
         with self._lock:
-            target, speed = self._target, self._speed
-        if target is None:
+            target = self._target
+            speed = self._wanted[-1] if self._wanted else None
+        if target is None or speed is None:
             return False
         table = self._table
         if table is None or (table.system, table.settings) != target:
@@ -89,8 +109,15 @@ class FastPathAnalyzer:
                 self._infeasible = target     # the direct computation reports it
                 return False
             self._table = table
-        order = table.build_order(speed)
-        if not order:
-            return False
-        table.build_piece(order[0])
-        return True
+        index = table.base_index(speed)
+        pending = [] if index is None else [
+            i for i in range(max(index - NEIGHBOURS, 0),
+                             min(index + NEIGHBOURS, len(table.base_pieces) - 1) + 1)
+            if not table.is_built(i)]
+        if pending:
+            table.build_piece(min(pending, key=lambda i: abs(i - index)))
+        if len(pending) <= 1:
+            with self._lock:           # this speed is covered, with its neighbours
+                if self._target == target and self._wanted and self._wanted[-1] == speed:
+                    self._wanted.pop()
+        return bool(pending)

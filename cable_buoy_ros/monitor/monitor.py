@@ -503,8 +503,10 @@ class Monitor:
     ``analyze`` is the computation behind every analysis, with the signature
     and errors of :func:`cable_buoy_ros.physics.analyze` (the default); the
     offline replay passes one that answers from batches computed ahead
-    (:func:`cable_buoy_ros.physics.analyze_batch`), so the decisions here stay
-    the single copy.
+    (:func:`cable_buoy_ros.physics.analyze_batch`), the node the fast path
+    (:class:`cable_buoy_ros.monitor.fast_path.FastPathAnalyzer`), so the
+    decisions here stay the single copy.  If it has a ``status_values()``
+    method, its (key, value) pairs join the diagnostic status.
     """
 
     def __init__(self, parameters: Mapping[str, Any] | None = None,
@@ -953,6 +955,7 @@ class Monitor:
         add(("current age [s]", age))
         values.extend(self._configuration_values())
         values.extend(self._analysis_values()[0])
+        values.extend(getattr(self._analyze, "status_values", tuple)())
         add(("VIV warning", "active" if self._viv.active else "clear"))
         add(("VIV quiet analyses", f"{self._viv.quiet_count}/{self._viv.clear_after}"))
         add(("VIV followed modes", "; ".join(

@@ -329,11 +329,14 @@ def closed_form_comparison(system: SystemParameters, angle_deviation, tension_de
     angle_deviation = np.abs(angle_deviation).max(axis=-1)
     tension_deviation = np.abs(tension_deviation).max(axis=-1)
     weight_ratio = system.weight_ratio
-    valid = (abs(system.cable_weight_fraction) < 0.5) & (angle_deviation <= angle_tolerance) \
+    light_cable = abs(system.cable_weight_fraction) < 0.5
+    if np.ndim(angle_deviation) == 0:       # one equilibrium: floats (the node's fast path)
+        angle_deviation, tension_deviation = float(angle_deviation), float(tension_deviation)
+        return ClosedFormComparison(angle_deviation, tension_deviation, weight_ratio,
+                                    light_cable and angle_deviation <= angle_tolerance
+                                    and tension_deviation <= tension_tolerance)
+    valid = light_cable & (angle_deviation <= angle_tolerance) \
         & (tension_deviation <= tension_tolerance)
-    if np.ndim(valid) == 0:
-        return ClosedFormComparison(float(angle_deviation), float(tension_deviation),
-                                    weight_ratio, bool(valid))
     return ClosedFormComparison(angle_deviation, tension_deviation, weight_ratio, valid)
 
 

@@ -204,6 +204,11 @@ class SpeedTable:
         return index in self._built
 
     @property
+    def built_count(self) -> int:
+        """Base pieces built."""
+        return len(self._built)
+
+    @property
     def complete(self) -> bool:
         return len(self._built) == len(self.base_pieces)
 
@@ -281,7 +286,9 @@ class SpeedTable:
         index = self.base_index(speed)
         if index is None or index not in self._built or speed >= self.top_speed:
             return None
-        for breakpoint in self.breakpoints:
+        breakpoints = self.breakpoints
+        near = bisect.bisect_left(breakpoints, speed)
+        for breakpoint in breakpoints[max(near - 1, 0):near + 1]:
             if abs(speed - breakpoint) <= 1e-9 * breakpoint:
                 return None
         pieces = self._built[index]

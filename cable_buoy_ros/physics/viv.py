@@ -298,13 +298,15 @@ def screen_vortex_shedding(sources, band: float, in_plane: ModeFrequencies,
 
 
 def _plain_spectra(in_plane: ModeFrequencies, out_of_plane: ModeFrequencies) -> dict:
-    """(modes, hz) per family as lists by increasing mode number, each mode once."""
+    """(modes, hz) per family as lists by increasing mode number, each mode once.  Lists are
+    taken as they are (the fast path's windows are in order); arrays are put in order (the
+    taut model's windows repeat modes and go back)."""
     spectra = {}
-    for family, spectrum in (("in_plane", in_plane), ("out_of_plane", out_of_plane)):
-        modes, hz = (values if isinstance(values, list) else np.ravel(values).tolist()
-                     for values in spectrum)
-        if any(a >= b for a, b in zip(modes, modes[1:])):      # the taut model's windows
-            modes, hz = map(list, zip(*sorted(dict(zip(modes, hz)).items())))
+    for family, (modes, hz) in (("in_plane", in_plane), ("out_of_plane", out_of_plane)):
+        if not isinstance(modes, list):
+            modes, hz = np.ravel(modes).tolist(), np.ravel(hz).tolist()
+            if any(a >= b for a, b in zip(modes, modes[1:])):
+                modes, hz = map(list, zip(*sorted(dict(zip(modes, hz)).items())))
         spectra[family] = modes, hz
     return spectra
 

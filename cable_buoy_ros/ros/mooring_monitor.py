@@ -73,7 +73,9 @@ SIGTERM exit cleanly with status 0.
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
 import sys
 import threading
 import time
@@ -210,6 +212,10 @@ class _TablePreparer:
         self._thread.join(timeout=1.0)  # a piece in progress finishes on its own
 
     def _run(self) -> None:
+        # lowest CPU priority (Linux schedules threads by their own nice value): preparing
+        # must not slow the analyses, on this core or another
+        with contextlib.suppress(AttributeError, OSError):
+            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), 19)
         while not self._stopped:
             if not self._analyzer.wait_for_work(timeout=1.0):
                 continue

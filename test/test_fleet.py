@@ -22,7 +22,8 @@ def test_two_namespaced_monitors_answer_for_their_own_mooring(ros, launch_node):
     io = {k: MonitorIO(ros, f"/mooring_{k}") for k in "ab"}
     for k in "ab":
         launch_node("-r", f"__ns:=/mooring_{k}", "--params-file",
-                    str(FLEET / f"mooring_{k}.yaml"), node=f"mooring_{k}/mooring_monitor")
+                    str(FLEET / f"mooring_{k}.yaml"), "-p", "fast_path:=false",
+                    node=f"mooring_{k}/mooring_monitor")
     for k, stamp in (("a", 10 * S), ("b", 20 * S)):
         io[k].send_current(0.8, 0.3, stamp)
         outputs = io[k].wait_outputs(stamp)

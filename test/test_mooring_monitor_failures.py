@@ -61,7 +61,7 @@ def test_infeasible_system_is_an_error_with_last_good_outputs_kept(ros, monitor_
             infeasible = round(float(speed), 3)
             break
     assert infeasible is not None
-    launch_node(params={"buoy.volume": weak})
+    launch_node(params={"buoy.volume": weak, "fast_path": False})   # compared bit for bit
     monitor_io.send_current(0.1, 0.0, 1 * S)
     outputs = monitor_io.wait_outputs(1 * S)
     n = monitor_io.count()

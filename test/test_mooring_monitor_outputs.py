@@ -17,7 +17,7 @@ from cable_buoy_ros.monitor.cdr import EQUILIBRIUM_FIELDS, equilibrium_from_mess
 from cable_buoy_ros.monitor.params_file import load_params_file
 from cable_buoy_ros.physics import PARAMETER_SPECS, analyze, settings_from_mapping, \
     system_from_mapping
-from conftest import PARAMS_FILE, level_of, status_of
+from conftest import PARAMS_FILE, level_of, status_of, values_of
 
 S = 1_000_000_000
 OUTPUTS = ("in_plane", "out_of_plane", "equilibrium", "cable_shape", "markers", "diagnostics")
@@ -36,7 +36,7 @@ def expected_analysis(east, north, **changes):
 
 
 def test_frequencies_match_physics_and_late_joiners_get_every_output(monitor_io, launch_node):
-    launch_node()
+    launch_node(params={"fast_path": False})     # compared with analyze() bit for bit
     stamp = 1_700_000_000 * S + 123_456_789
     monitor_io.send_current(0.3, 0.4, stamp)
     outputs = monitor_io.wait_outputs(stamp)
@@ -209,3 +209,28 @@ def test_use_sim_time(ros, monitor_io, launch_node):
             break
     status = monitor_io.statuses()[-1]
     assert level_of(status) == 3 and "no current for" in status.message
+
+
+def test_the_node_answers_from_its_fast_path_once_prepared(monitor_io, launch_node):
+    """The first current of a speed is computed directly while the preparing thread builds
+    its piece (and one either side); later currents there come from the table, within
+    1e-9 of the direct computation, with the same shedding verdicts."""
+    model = {"modes.model": "variable_tension"}
+    launch_node(params=model)
+    monitor_io.send_current(0.55, 0.0, 1 * S)
+    monitor_io.wait_outputs(1 * S)
+    status = monitor_io.wait_status(
+        lambda s: values_of(s).get("fast path pieces", "").startswith("3 of "),
+        timeout=60.0, message="the fast path's three pieces around 0.55 m/s")
+    assert values_of(status)["fast path answers"] == "0/1"
+    for index, (east, north) in enumerate([(0.5, 0.2), (0.58, -0.1), (0.62, 0.05)], start=2):
+        monitor_io.send_current(east, north, index * S)
+        outputs = monitor_io.wait_outputs(index * S)
+        expected = expected_analysis(east, north, **model)
+        np.testing.assert_allclose(outputs["in_plane"].data, expected.in_plane_hz, rtol=1e-9)
+        np.testing.assert_allclose(outputs["out_of_plane"].data, expected.out_of_plane_hz,
+                                   rtol=1e-9)
+    status = monitor_io.wait_status(
+        lambda s: values_of(s).get("fast path answers") == "3/4", timeout=10.0,
+        message="three fast answers of four")
+    assert level_of(status) in (0, 1)

@@ -32,6 +32,8 @@ def assert_outputs_equal(outputs, east, north, **changes):
 
 
 def start(monitor_io, launch_node, east=0.4, north=0.1, stamp=10 * S, **launch):
+    # the direct computation: these tests compare the node with analyze() bit for bit
+    launch.setdefault("params", {}).setdefault("fast_path", False)
     launch_node(**launch)
     monitor_io.send_current(east, north, stamp)
     return monitor_io.wait_outputs(stamp)

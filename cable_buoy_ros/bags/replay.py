@@ -155,8 +155,9 @@ The taut model's batches are vectorised and fast already."""
 class BatchedAnalyze:
     """:func:`physics.analyze` answered from a batch computed ahead.
 
-    :meth:`prepare` runs :func:`physics.analyze_batch` (one vectorised solve)
-    for the currents the monitor is about to see; a call with the same
+    :meth:`prepare` runs :func:`physics.analyze_batch` (one vectorised solve for
+    taut; through the fast path, :class:`physics.SpeedTable`, once a parameter set has
+    met ``FAST_PATH_AFTER`` currents) for the currents the monitor is about to see; a call with the same
     system and settings and one of those currents returns that analysis,
     anything else (a re-analysis after a parameter update, a batch that
     failed because one current was infeasible) is computed on the spot by

@@ -40,10 +40,14 @@ class FastPathAnalyzer:
         self._wanted: list[float] = []         # speeds met, newest last, not yet covered
         self._table: physics.SpeedTable | None = None
         self._infeasible: tuple | None = None  # a target without a table (no equilibrium)
+        self.enabled = True                    # False: every answer direct, nothing prepared
         self.fast_answers = 0
         self.direct_answers = 0
 
     def __call__(self, system, east: float, north: float, settings):
+        if not self.enabled:
+            self.direct_answers += 1
+            return physics.analyze(system, east, north, settings)
         table = self._table
         if table is not None and table.system == system and table.settings == settings:
             result = table.analyze(east, north)

@@ -174,6 +174,10 @@ OPTION_SPECS: dict[str, ParameterSpec] = {
         ParameterSpec("viv.warn_strumming", True, "",
                       "WARN while a source sheds over several modes at once (cable strumming), "
                       "as its own condition beside the lock-in warning", kind="bool"),
+        ParameterSpec("fast_path", True, "",
+                      "Answer from the fast path (a table over current speed, prepared in "
+                      "the background) wherever it certifies the answer; false: always the "
+                      "direct computation", kind="bool"),
         ParameterSpec("blas_threads", DEFAULT_BLAS_THREADS, "",
                       "BLAS threads of the computation; 0 = the library's default (one per "
                       "core). One thread is faster for these small matrices and "
@@ -590,6 +594,10 @@ class Monitor:
     @property
     def blas_threads(self) -> int:
         return self._options["blas_threads"]
+
+    @property
+    def fast_path(self) -> bool:
+        return self._options["fast_path"]
 
     @property
     def diagnostic_period(self) -> float:

@@ -233,24 +233,15 @@ class SpeedTable:
         self._piece_lowers[index] = [p.lower for p in pieces]
         self._built[index] = pieces
 
-    def build(self, speeds=None, cancelled=lambda: False) -> None:
-        """Build the pieces holding ``speeds`` (all pieces if None), nearest to the first
-        speed first; stops early when ``cancelled()`` turns true."""
+    def build(self, speeds=None) -> None:
+        """Build the pieces holding ``speeds`` (all pieces if None)."""
         if speeds is None:
             indices = range(len(self.base_pieces))
         else:
             indices = sorted({i for i in map(self.base_index, np.asarray(speeds, float).ravel()
                                              .tolist()) if i is not None})
         for index in indices:
-            if cancelled():
-                return
             self.build_piece(index)
-
-    def build_order(self, speed: float) -> list[int]:
-        """Base pieces not built yet, nearest to ``speed`` first (the node's order)."""
-        centre = self.base_index(min(max(speed, 0.0), self.top_speed)) or 0
-        missing = [i for i in range(len(self.base_pieces)) if i not in self._built]
-        return sorted(missing, key=lambda i: (abs(i - centre), i))
 
     @property
     def nbytes(self) -> int:

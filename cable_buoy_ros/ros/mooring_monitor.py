@@ -244,6 +244,7 @@ class MooringMonitorNode(Node):
         except (ParameterError, InfeasibleSystemError) as exc:
             raise ConfigurationError(f"invalid configuration: {exc}") from None
         limit_blas_threads(self.monitor.blas_threads)
+        self.fast_path.enabled = self.monitor.fast_path
 
         self._output_publishers = {
             topic: self.create_publisher(msg_type, "~/" + topic, LATCHED_QOS)
@@ -332,6 +333,7 @@ class MooringMonitorNode(Node):
         self._carry_out(self.monitor.on_parameter_set(
             {p.name: p.value for p in parameters if p.name in SPECS}, self._now_ns()))
         limit_blas_threads(self.monitor.blas_threads)
+        self.fast_path.enabled = self.monitor.fast_path
         if self.monitor.diagnostic_period != period:
             self._timer.cancel()
             self.destroy_timer(self._timer)

@@ -1,0 +1,88 @@
+"""FastPathAnalyzer: the node's analysis, answered from a table prepared on the side."""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+
+from cable_buoy_ros.monitor.fast_path import NEIGHBOURS, FastPathAnalyzer
+from cable_buoy_ros.physics import AnalysisSettings, SystemParameters, analyze
+from cable_buoy_ros.physics import system_from_mapping
+
+TABLE1 = SystemParameters()
+TAUT = AnalysisSettings(model="taut")
+
+
+def test_direct_until_prepared_then_fast_and_equal():
+    analyzer = FastPathAnalyzer()
+    assert not analyzer.wait_for_work(timeout=0.0)          # nothing asked yet
+    first = analyzer(TABLE1, 0.6, 0.2, TAUT)
+    assert analyzer.direct_answers == 1 and analyzer.fast_answers == 0
+    assert analyzer.status_values()[0] == ("fast path pieces", "none")
+    # the speed asked for is wanted: its piece and NEIGHBOURS either side get built
+    assert analyzer.wait_for_work(timeout=0.0)
+    built = 0
+    while analyzer.prepare_step():
+        built += 1
+    assert built == 2 * NEIGHBOURS + 1
+    assert not analyzer.wait_for_work(timeout=0.0)          # covered: the thread may sleep
+    again = analyzer(TABLE1, 0.6, 0.2, TAUT)
+    assert analyzer.fast_answers == 1
+    np.testing.assert_allclose(again.in_plane_hz, first.in_plane_hz, rtol=1e-9)
+    np.testing.assert_allclose(again.equilibrium.vertical, first.equilibrium.vertical,
+                               rtol=0, atol=1e-9)
+    assert [a.classification for a in again.shedding] == \
+        [a.classification for a in first.shedding]
+    pieces, answers = dict(analyzer.status_values()).values()
+    assert pieces.startswith(f"{2 * NEIGHBOURS + 1} of ") and answers == "1/2"
+
+
+def test_a_parameter_change_drops_the_table():
+    analyzer = FastPathAnalyzer()
+    analyzer(TABLE1, 0.6, 0.0, TAUT)
+    while analyzer.prepare_step():
+        pass
+    old = analyzer.table
+    longer = system_from_mapping({"cable.length": 45.0})
+    result = analyzer(longer, 0.6, 0.0, TAUT)       # direct: the table is for the old cable
+    np.testing.assert_array_equal(result.in_plane_hz,
+                                  analyze(longer, 0.6, 0.0, TAUT).in_plane_hz)
+    assert analyzer.prepare_step()
+    assert analyzer.table is not old and analyzer.table.system == longer
+    assert analyzer.status_values()[0][1].startswith("1 of ")
+
+
+def test_an_infeasible_parameter_set_is_not_prepared():
+    analyzer = FastPathAnalyzer()
+    heavy = system_from_mapping({"buoy.volume": 0.01})
+    try:
+        analyzer(heavy, 0.5, 0.0, TAUT)
+    except ValueError:
+        pass                                 # the direct computation reports it
+    assert not analyzer.prepare_step()
+    assert not analyzer.wait_for_work(timeout=0.0)
+
+
+def test_the_answers_go_on_while_another_thread_prepares():
+    analyzer = FastPathAnalyzer()
+    settings = AnalysisSettings(model="variable_tension")
+    stop = threading.Event()
+
+    def prepare():
+        while not stop.is_set():
+            if analyzer.wait_for_work(timeout=0.05):
+                analyzer.prepare_step()
+
+    thread = threading.Thread(target=prepare)
+    thread.start()
+    try:
+        for speed in np.linspace(0.3, 0.9, 60):
+            result = analyzer(TABLE1, float(speed), 0.0, settings)
+            np.testing.assert_allclose(
+                result.in_plane_hz, analyze(TABLE1, float(speed), 0.0, settings).in_plane_hz,
+                rtol=1e-9)
+    finally:
+        stop.set()
+        thread.join()
+    assert analyzer.direct_answers + analyzer.fast_answers == 60

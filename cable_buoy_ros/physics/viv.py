@@ -357,13 +357,19 @@ def _screen_one(sources, band, in_plane: ModeFrequencies, out_of_plane: ModeFreq
             nearest_hz = hz[nearest]
             if excitation > 0.0:
                 # the modes either side of each band edge, and the tie of the nearest two
+                closest = math.inf
                 for index in (first - 1, first, last, last + 1):
                     if 0 <= index < size:
-                        margin = min(margin, abs(abs(hz[index] - excitation) - reach)
-                                     / excitation)
+                        gap = abs(abs(hz[index] - excitation) - reach)
+                        if gap < closest:
+                            closest = gap
                 if 0 < above < size:
-                    margin = min(margin, abs(abs(hz[above] - excitation)
-                                             - abs(hz[above - 1] - excitation)) / excitation)
+                    gap = abs(abs(hz[above] - excitation) - abs(hz[above - 1] - excitation))
+                    if gap < closest:
+                        closest = gap
+                closest /= excitation
+                if closest < margin:
+                    margin = closest
             assessments.append(frozen_instance(SheddingAssessment, {
                 "source": item.source, "direction": direction, "mode_family": family,
                 "shedding_hz": shedding_hz, "excitation_hz": excitation, "flow_speed": flow,

@@ -32,6 +32,7 @@ NODE_ONLY = {   # the node's options in config/table1.yaml: every one, at its de
     "current.deadband": 0.005,
     "stale_timeout": 10.0,
     "diagnostic_updater.period": 1.0,
+    "fast_path": True,
     "blas_threads": 1,
     "mooring_id": "",
     "frame_id": "",

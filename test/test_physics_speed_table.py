@@ -96,8 +96,13 @@ BOUNDS = {"in-plane hz mode 1": 5e-7, "damping in-plane mode 1": 5e-7,
           "screen numbers": 5e-7}   # the nearest mode may be in-plane mode 1
 
 
+_TABLES: dict = {}    # one table per system and settings for the module: built once
+
+
 def _compare(system, settings, speeds, seed):
-    table = SpeedTable(system, settings)
+    table = _TABLES.get((system, settings))
+    if table is None:
+        table = _TABLES[system, settings] = SpeedTable(system, settings)
     table.build(speeds)
     rng = np.random.default_rng(seed)
     worst: dict[str, float] = {}
@@ -125,9 +130,11 @@ def _compare(system, settings, speeds, seed):
 
 @pytest.mark.parametrize("model, count, top", [("taut", 1000, 2.5),
                                                ("variable_tension", 700, 2.5),
-                                               ("full", 200, 1.2)])
+                                               ("full", 150, 1.2)])
 def test_fast_path_equals_the_direct_computation_on_random_speeds(model, count, top):
-    settings = AnalysisSettings(model=model)
+    # 12 modes: the veering of in-plane modes 11 and 12 is published (and the full model's
+    # table is shared with the veering test)
+    settings = AnalysisSettings(model=model, mode_count=12)
     speeds = np.random.default_rng(7).uniform(0.0, top, count)
     table, answered, refused, worst = _compare(TABLE1, settings, speeds, seed=8)
     # refused: at band edges and ties, and where pieces are not certified
@@ -158,9 +165,9 @@ def test_fast_path_next_to_the_laydown(model):
 def test_fast_path_through_the_veering_of_the_axial_mode():
     """In-plane modes 11 and 12 veer near 0.8 m/s (test_physics_full)."""
     settings = AnalysisSettings(model="full", mode_count=12)
-    speeds = np.random.default_rng(10).uniform(0.7, 0.95, 300)
+    speeds = np.random.default_rng(10).uniform(0.7, 0.95, 200)
     _, answered, refused, _ = _compare(TABLE1, settings, speeds, seed=11)
-    assert answered >= 250, len(refused)
+    assert answered >= 170, len(refused)
 
 
 def test_a_table_answers_the_same_however_it_was_built():

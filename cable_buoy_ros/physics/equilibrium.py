@@ -326,15 +326,16 @@ def closed_form_comparison(system: SystemParameters, angle_deviation, tension_de
                            tension_tolerance: float = CLOSED_FORM_TENSION_TOLERANCE
                            ) -> ClosedFormComparison:
     """The verdict of :func:`compare_closed_form` from :func:`closed_form_deviations`."""
-    angle_deviation = np.abs(angle_deviation).max(axis=-1)
-    tension_deviation = np.abs(tension_deviation).max(axis=-1)
     weight_ratio = system.weight_ratio
     light_cable = abs(system.cable_weight_fraction) < 0.5
-    if np.ndim(angle_deviation) == 0:       # one equilibrium: floats (the node's fast path)
-        angle_deviation, tension_deviation = float(angle_deviation), float(tension_deviation)
+    if angle_deviation.ndim == 1:           # one equilibrium: floats (the node's fast path)
+        angle_deviation = float(np.abs(angle_deviation).max())
+        tension_deviation = float(np.abs(tension_deviation).max())
         return ClosedFormComparison(angle_deviation, tension_deviation, weight_ratio,
                                     light_cable and angle_deviation <= angle_tolerance
                                     and tension_deviation <= tension_tolerance)
+    angle_deviation = np.abs(angle_deviation).max(axis=-1)
+    tension_deviation = np.abs(tension_deviation).max(axis=-1)
     valid = light_cable & (angle_deviation <= angle_tolerance) \
         & (tension_deviation <= tension_tolerance)
     return ClosedFormComparison(angle_deviation, tension_deviation, weight_ratio, valid)

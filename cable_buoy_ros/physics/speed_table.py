@@ -137,9 +137,9 @@ class _Layout:
 
     def __init__(self, points: int, published: int, windows: tuple, shape_widths: tuple):
         sizes = [("tension", points), ("angle", points), ("curvature", points),
-                 ("horizontal", points), ("vertical", points), ("buoy_drag", 1),
+                 ("horizontal", points), ("vertical", points),
                  ("angle_deviation", points), ("tension_deviation", points),
-                 ("lambda_squared", 1), ("strain", 1), ("frequency_scale", 1),
+                 ("buoy_drag", 1), ("lambda_squared", 1), ("strain", 1), ("frequency_scale", 1),
                  ("normal_speed", 1), ("in_plane_hz", published),
                  ("out_of_plane_hz", published), ("in_plane_damping", published),
                  ("out_of_plane_damping", published), ("in_plane_window", len(windows[0])),
@@ -150,9 +150,9 @@ class _Layout:
             self.slices[name] = slice(start, start + size)
             start += size
         self.columns = start
-        # the scalars, in the order _evaluate takes them
-        self.scalars = np.array([self.slices[name].start for name in (
-            "buoy_drag", "lambda_squared", "strain", "frequency_scale", "normal_speed")])
+        # the scalars, side by side in the order _evaluate takes them
+        self.scalars = slice(self.slices["buoy_drag"].start,
+                             self.slices["normal_speed"].stop)
         self.arc_length = None     # the equilibrium grid, set by _fit
         # floors of the tolerance (see the module docstring); 0 = relative to the column
         self.floor = np.zeros(start)
@@ -274,8 +274,10 @@ class SpeedTable:
         return result
 
     def _piece(self, speed: float):
-        index = self.base_index(speed)
-        if index is None or index not in self._built or speed >= self.top_speed:
+        if not 0.0 <= speed < self.top_speed:
+            return None
+        index = max(bisect.bisect_right(self._lowers, speed) - 1, 0)
+        if index not in self._built:
             return None
         breakpoints = self.breakpoints
         near = bisect.bisect_left(breakpoints, speed)
@@ -524,7 +526,7 @@ def _evaluate(system, settings, piece, current_east, current_north, speed):
     """The analysis at ``speed`` from ``piece``, or None where a decision is too close."""
     at = piece.layout.slices
     x = (2.0 * speed - piece.lower - piece.upper) / (piece.upper - piece.lower)
-    values = np.cos(np.arccos(min(max(x, -1.0), 1.0)) * _ORDERS) @ piece.coefficients
+    values = np.dot(np.cos(_ORDERS * math.acos(min(max(x, -1.0), 1.0))), piece.coefficients)
     if piece.has_nan:
         values[piece.nan_columns] = np.nan
     values.flags.writeable = False           # and so are the views the analysis holds

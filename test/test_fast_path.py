@@ -5,10 +5,11 @@ from __future__ import annotations
 import threading
 
 import numpy as np
+import pytest
 
 from cable_buoy_ros.monitor.fast_path import NEIGHBOURS, FastPathAnalyzer
-from cable_buoy_ros.physics import AnalysisSettings, SystemParameters, analyze
-from cable_buoy_ros.physics import system_from_mapping
+from cable_buoy_ros.physics import (AnalysisSettings, InfeasibleSystemError, SpeedTable,
+                                    SystemParameters, analyze, system_from_mapping)
 
 TABLE1 = SystemParameters()
 TAUT = AnalysisSettings(model="taut")
@@ -56,12 +57,28 @@ def test_a_parameter_change_drops_the_table():
 def test_an_infeasible_parameter_set_is_not_prepared():
     analyzer = FastPathAnalyzer()
     heavy = system_from_mapping({"buoy.volume": 0.01})
-    try:
-        analyzer(heavy, 0.5, 0.0, TAUT)
-    except ValueError:
-        pass                                 # the direct computation reports it
+    with pytest.raises(InfeasibleSystemError):
+        analyzer(heavy, 0.5, 0.0, TAUT)      # the direct computation reports it
     assert not analyzer.prepare_step()
     assert not analyzer.wait_for_work(timeout=0.0)
+    assert analyzer.status_values()[0] == ("fast path pieces",
+                                           "not prepared: no taut equilibrium")
+
+
+def test_a_table_that_fails_to_build_leaves_the_answers_direct(monkeypatch):
+    def fail(self, index):
+        raise FloatingPointError("overflow in a sample")
+
+    monkeypatch.setattr(SpeedTable, "build_piece", fail)
+    analyzer = FastPathAnalyzer()
+    first = analyzer(TABLE1, 0.6, 0.0, TAUT)
+    assert not analyzer.prepare_step()
+    assert not analyzer.wait_for_work(timeout=0.0)       # not tried again
+    assert analyzer.status_values()[0] == (
+        "fast path pieces", "not prepared: FloatingPointError: overflow in a sample")
+    again = analyzer(TABLE1, 0.6, 0.0, TAUT)
+    np.testing.assert_array_equal(again.in_plane_hz, first.in_plane_hz)
+    assert analyzer.direct_answers == 2
 
 
 def test_the_answers_go_on_while_another_thread_prepares():

@@ -39,7 +39,8 @@ class FastPathAnalyzer:
         self._target: tuple | None = None      # (system, settings) of the latest analysis
         self._wanted: list[float] = []         # speeds met, newest last, not yet covered
         self._table: physics.SpeedTable | None = None
-        self._infeasible: tuple | None = None  # a target without a table (no equilibrium)
+        # (target, reason) of a parameter set whose table could not be built: not retried
+        self._unprepared: tuple | None = None
         self.enabled = True                    # False: every answer direct, nothing prepared
         self.fast_answers = 0
         self.direct_answers = 0
@@ -49,18 +50,18 @@ class FastPathAnalyzer:
             self.direct_answers += 1
             return physics.analyze(system, east, north, settings)
         table = self._table
+        speed = math.hypot(east, north)
+        covered = False
         if table is not None and table.system == system and table.settings == settings:
             result = table.analyze(east, north)
             if result is not None:
                 self.fast_answers += 1
                 return result
-            covered = table.is_built(table.base_index(math.hypot(east, north)) or 0)
-        else:
-            covered = False
+            index = table.base_index(speed)
+            covered = index is None or table.is_built(index)   # above the table: nothing to do
         with self._lock:
             if self._target != (system, settings):
                 self._target, self._wanted = (system, settings), []
-            speed = math.hypot(east, north)
             if not covered and math.isfinite(speed):
                 # the newest speeds first; a storm of currents keeps only the latest few
                 self._wanted = self._wanted[-(WANTED_LIMIT - 1):] + [speed]
@@ -71,7 +72,9 @@ class FastPathAnalyzer:
     def status_values(self) -> list[tuple[str, str]]:
         """The fast path's state for the diagnostic status."""
         table = self._table
-        if table is None or (table.system, table.settings) != self._target:
+        if self._unprepared is not None and self._unprepared[0] == self._target:
+            pieces = f"not prepared: {self._unprepared[1]}"
+        elif table is None or (table.system, table.settings) != self._target:
             pieces = "none"
         else:
             pieces = f"{table.built_count} of {len(table.base_pieces)} built"
@@ -81,7 +84,7 @@ class FastPathAnalyzer:
 
     @property
     def table(self) -> physics.SpeedTable | None:
-        """The table of the parameter set in use (None before the first piece is built)."""
+        """The table being prepared or in use (None before the first)."""
         return self._table
 
     def wait_for_work(self, timeout: float | None = None) -> bool:
@@ -94,32 +97,37 @@ class FastPathAnalyzer:
             self._lock.notify_all()
 
     def _has_work(self) -> bool:
-        return bool(self._wanted) and self._target != self._infeasible
+        return bool(self._wanted) and (self._unprepared is None
+                                       or self._unprepared[0] != self._target)
 
     def prepare_step(self) -> bool:
         """Build the next piece for the latest parameter set (the newest speed met that no
         piece covers, then its neighbours); False if there was nothing to do.  A table of
-        older parameters is dropped first."""
+        older parameters is dropped first.  A parameter set whose table fails to build (no
+        equilibrium, which the direct computation reports; or any numerical failure) is
+        not tried again, and its status says why: its currents stay direct."""
         with self._lock:
             target = self._target
             speed = self._wanted[-1] if self._wanted else None
-        if target is None or speed is None:
+        if target is None or speed is None or not self._has_work():
             return False
         table = self._table
-        if table is None or (table.system, table.settings) != target:
-            try:
-                table = physics.SpeedTable(*target)
-            except InfeasibleSystemError:
-                self._infeasible = target     # the direct computation reports it
-                return False
-            self._table = table
-        index = table.base_index(speed)
-        pending = [] if index is None else [
-            i for i in range(max(index - NEIGHBOURS, 0),
-                             min(index + NEIGHBOURS, len(table.base_pieces) - 1) + 1)
-            if not table.is_built(i)]
-        if pending:
-            table.build_piece(min(pending, key=lambda i: abs(i - index)))
+        try:
+            if table is None or (table.system, table.settings) != target:
+                table = self._table = physics.SpeedTable(*target)
+            index = table.base_index(speed)
+            pending = [] if index is None else [
+                i for i in range(max(index - NEIGHBOURS, 0),
+                                 min(index + NEIGHBOURS, len(table.base_pieces) - 1) + 1)
+                if not table.is_built(i)]
+            if pending:
+                table.build_piece(min(pending, key=lambda i: abs(i - index)))
+        except InfeasibleSystemError:
+            self._unprepared = target, "no taut equilibrium"
+            return False
+        except Exception as exc:  # noqa: BLE001 -- the node must keep answering, directly
+            self._unprepared = target, f"{type(exc).__name__}: {exc}"
+            return False
         if len(pending) <= 1:
             with self._lock:           # this speed is covered, with its neighbours
                 if self._target == target and self._wanted and self._wanted[-1] == speed:

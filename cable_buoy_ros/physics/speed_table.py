@@ -190,8 +190,6 @@ class SpeedTable:
         self._lowers = [low for low, _ in self.base_pieces]
         self._built: dict[int, list] = {}
         self._piece_lowers: dict[int, list] = {}
-        self.fallbacks = 0       # fast answers refused, see analyze
-        self.answers = 0
 
     # ----------------------------------------------------------------- building
     def base_index(self, speed: float) -> int | None:
@@ -207,10 +205,6 @@ class SpeedTable:
     def built_count(self) -> int:
         """Base pieces built."""
         return len(self._built)
-
-    @property
-    def complete(self) -> bool:
-        return len(self._built) == len(self.base_pieces)
 
     def build_piece(self, index: int) -> None:
         """Build and certify base piece ``index`` (halving where needed); idempotent."""
@@ -263,21 +257,13 @@ class SpeedTable:
         speed = check_current(current_east, current_north)
         piece = self._piece(speed)
         if piece is None:
-            self.fallbacks += 1
             return None
-        result = _evaluate(self.system, self.settings, piece, float(current_east),
-                           float(current_north), speed)
-        if result is None:
-            self.fallbacks += 1
-        else:
-            self.answers += 1
-        return result
+        return _evaluate(self.system, self.settings, piece, float(current_east),
+                         float(current_north), speed)
 
     def _piece(self, speed: float):
-        if not 0.0 <= speed < self.top_speed:
-            return None
-        index = max(bisect.bisect_right(self._lowers, speed) - 1, 0)
-        if index not in self._built:
+        index = self.base_index(speed)
+        if index is None or index not in self._built or speed == self.top_speed:
             return None
         breakpoints = self.breakpoints
         near = bisect.bisect_left(breakpoints, speed)

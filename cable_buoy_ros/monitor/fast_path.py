@@ -59,15 +59,19 @@ class FastPathAnalyzer:
                 return result
             index = table.base_index(speed)
             covered = index is None or table.is_built(index)   # above the table: nothing to do
-        with self._lock:
-            if self._target != (system, settings):
-                self._target, self._wanted = (system, settings), []
-            if not covered and math.isfinite(speed):
-                # the newest speeds first; a storm of currents keeps only the latest few
-                self._wanted = self._wanted[-(WANTED_LIMIT - 1):] + [speed]
-                self._lock.notify_all()
-        self.direct_answers += 1
-        return physics.analyze(system, east, north, settings)
+        # the answer first: preparation starts after it, so it never competes with the
+        # answer it is there to speed up (on a cold node the first one takes longest)
+        try:
+            return physics.analyze(system, east, north, settings)
+        finally:
+            self.direct_answers += 1
+            with self._lock:
+                if self._target != (system, settings):
+                    self._target, self._wanted = (system, settings), []
+                if not covered and math.isfinite(speed):
+                    # the newest speeds first; a storm of currents keeps only the latest few
+                    self._wanted = self._wanted[-(WANTED_LIMIT - 1):] + [speed]
+                    self._lock.notify_all()
 
     def status_values(self) -> list[tuple[str, str]]:
         """The fast path's state for the diagnostic status."""

@@ -196,6 +196,10 @@ class _AnalysisWorker:
             self._notify()
 
 
+SWITCH_INTERVAL = 0.0002
+"""Seconds a thread holds the GIL before CPython hands it to a waiting one (default 0.005)."""
+
+
 class _TablePreparer:
     """A thread building the fast path's table (FastPathAnalyzer.prepare_step), a piece at
     a time, whenever the parameters in use have one to build."""
@@ -428,6 +432,10 @@ class MooringMonitorNode(Node):
 def main(args=None) -> int:
     """Entry point: spin until SIGINT/SIGTERM; 0 on a clean exit, 1 on a bad configuration."""
     rclpy.init(args=args)
+    # The fast path's preparing thread is pure Python much of the time; with CPython's
+    # default 5 ms switch interval the executor would wait up to that long at every one of
+    # its many GIL acquisitions while it runs (a status published late enough to be STALE).
+    sys.setswitchinterval(SWITCH_INTERVAL)
     node = None
     code = 0
     try:

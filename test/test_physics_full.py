@@ -423,6 +423,22 @@ def test_eigenvalues_are_real_and_frequencies_ascend():
                 assert np.all(np.isfinite(modes.damping_ratio(family)))
 
 
+@pytest.mark.parametrize("speed", (0.3, 1.0, 2.0))
+def test_frequencies_follow_the_speed_to_rounding(speed):
+    # A speed 1e-12 away moves every frequency by about 1e-12: the flexibility form keeps the
+    # lowest in-plane modes at their own rounding (eig of F^-1 K F^-T left them 1e-9..6e-9
+    # apart, the rounding of the axial modes, EA / P ~ 1e4 above them)
+    for mass in (0.0, 50.0):
+        system = system_with_buoy(mass)
+        modes = [full_modes(system, solve_equilibrium(system, speed * (1.0 + step)))
+                 for step in (0.0, 1e-12, 2e-12)]
+        for family in ("in_plane", "out_of_plane"):
+            for other in modes[1:]:
+                assert np.max(np.abs(other.hz(family) / modes[0].hz(family) - 1.0)) < 2e-11
+                assert np.max(np.abs(other.damping_ratio(family)
+                                     - modes[0].damping_ratio(family))) < 1e-10
+
+
 # ----------------------------------------------------------- shapes and tracking
 def test_shapes_are_normalised_and_match_modes_tracks_them():
     eq = solve_equilibrium(TABLE1, 1.0)

@@ -4,12 +4,6 @@ Thousands of random speeds over three models and three parameter sets, among
 them speeds next to the laydown and inside the veering of the axial mode: every
 published number within 1e-9 of the direct computation (relative, 1e-9 m for
 positions), every shedding assessment identical, and the refusals counted.
-The exceptions are measured, not hidden: the full model's in-plane mode 1 (and
-its damping ratio), which the direct computation itself only gives to about
-1e-7 (a dense eigenproblem whose axial stiffness is 1e5 times the tension),
-bound 5e-7 (measured worst 1.7e-7); the full model's other in-plane frequencies and damping ratios
-(measured worst 1.7e-9 against a rounding of the direct computation up to 1e-9),
-bound 1e-8.
 """
 
 from __future__ import annotations
@@ -68,14 +62,11 @@ def _errors(fast, direct) -> dict[str, float]:
         "modal": max(_relative(getattr(fast.modal, name), getattr(direct.modal, name))
                      for name in ("tension", "lambda_squared", "strain", "frequency_scale")),
         "out-of-plane hz": _relative(fast.out_of_plane_hz, direct.out_of_plane_hz),
-        "in-plane hz above mode 1": _relative(fast.in_plane_hz[1:], direct.in_plane_hz[1:]),
-        "in-plane hz mode 1": _relative(fast.in_plane_hz[:1], direct.in_plane_hz[:1]),
-        "damping above in-plane mode 1": max(
-            _relative(fast.in_plane_damping_ratio[1:], direct.in_plane_damping_ratio[1:], 1e-6),
+        "in-plane hz": _relative(fast.in_plane_hz, direct.in_plane_hz),
+        "damping": max(
+            _relative(fast.in_plane_damping_ratio, direct.in_plane_damping_ratio, 1e-6),
             _relative(fast.out_of_plane_damping_ratio, direct.out_of_plane_damping_ratio,
                       1e-6)),
-        "damping in-plane mode 1": _relative(fast.in_plane_damping_ratio[:1],
-                                             direct.in_plane_damping_ratio[:1], 1e-6),
         "screen numbers": max(_relative([getattr(a, name) for name in ASSESSMENT_NUMBERS],
                                         [getattr(b, name) for name in ASSESSMENT_NUMBERS], 1e-6)
                               for a, b in zip(fast.shedding, direct.shedding)),
@@ -89,11 +80,6 @@ def _errors(fast, direct) -> dict[str, float]:
         errors["shapes: 1 - MAC"] = max(float(np.max(1.0 - np.diag(modal_assurance(f, d))))
                                         for f, d in zip(fast.mode_shapes, direct.mode_shapes))
     return errors
-
-
-BOUNDS = {"in-plane hz mode 1": 5e-7, "damping in-plane mode 1": 5e-7,
-          "damping above in-plane mode 1": 1e-8, "in-plane hz above mode 1": 1e-8,
-          "screen numbers": 5e-7}   # the nearest mode may be in-plane mode 1
 
 
 _TABLES: dict = {}    # one table per system and settings for the module: built once
@@ -123,8 +109,7 @@ def _compare(system, settings, speeds, seed):
         for name, error in _errors(fast, direct).items():
             worst[name] = max(worst.get(name, 0.0), error)
     for name, error in worst.items():
-        bound = BOUNDS.get(name, 1e-9) if settings.model == "full" else 1e-9
-        assert error <= bound, (name, error)
+        assert error <= 1e-9, (name, error)
     return table, answered, refused, worst
 
 

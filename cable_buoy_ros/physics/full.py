@@ -50,8 +50,7 @@ coefficients are analytic in S, so the eigenvalues converge exponentially
 (a lumped-mass chain converges as h^2: 50 segments are 0.27 % off at mode 5;
 here the default 33 functions per component hold the lowest 10 modes of each
 family to 2e-7 and the lowest 16 to 4e-7 from 0 to 2 m/s and buoy masses of
-0-200 kg; an in-plane floor near 1e-8..1e-7 is the rounding of the axial
-stiffness, EA / P ~ 3000), at about 5 ms for both families with damping.
+0-200 kg), at about 5 ms for both families with damping.
 Between the RK4 nodes of the equilibrium, P and theta are cubic Hermite
 interpolants with the exact slopes of eqs (15)–(16), as in variable_tension
 (their error is below 1e-8 of the frequencies: test).  A geometrically exact
@@ -62,7 +61,13 @@ model at mode 5.
 
 Eigenproblems.  Undamped: ``K phi = omega^2 M phi`` with the non-symmetric K
 (geometric and axial stiffness plus drag stiffness), solved in full by the
-QR algorithm after a Cholesky reduction of M.  Eigenvalues come out real up
+QR algorithm after a Cholesky reduction of M, inverted: as the flexibility
+``F^T K^-1 F`` (``M = F F^T``, eigenvalues ``1 / lambda``).  QR's error is
+rounding of the largest eigenvalue; in K that is an axial mode, ``EA / P ~ 1e4``
+times the tension's scale, which left the lowest in-plane frequencies with a
+rounding noise of 1e-9..1e-8 from one speed to the next; in the flexibility the
+largest are the lowest modes, whose noise is now about 1e-12 (test), at the
+same cost (one LU of K).  Eigenvalues come out real up
 to rounding for every case tested; ``omega`` is the real part of
 ``sqrt(lambda)`` and ``imaginary_ratio`` keeps ``|Im lambda| / |lambda|`` of
 each mode: a ratio that is not tiny means the non-conservative drag
@@ -95,7 +100,7 @@ from functools import lru_cache
 
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline
-from scipy.linalg import eig, solve_triangular
+from scipy.linalg import eig, lu_factor, lu_solve, solve_triangular
 from scipy.optimize import linear_sum_assignment
 
 from .equilibrium import Equilibrium
@@ -361,11 +366,15 @@ def _family_modes(fields, family, count, damping_basis=None):
     resolution = fields.resolution
     mass, stiffness, damping = fields.assemble(family)
     factor = np.linalg.cholesky(mass)                                 # M = F F^T
-    reduced = solve_triangular(factor, solve_triangular(factor, stiffness.T, lower=True).T,
-                               lower=True)                            # F^-1 K F^-T
-    values, left, right = eig(reduced, left=True, right=True, check_finite=False,
-                              overwrite_a=True)
-    order = np.argsort(values.real)
+    # The flexibility F^T K^-1 F has the eigenvectors of F^-1 K F^-T and the eigenvalues
+    # 1 / lambda: its largest are the lowest modes, which QR then resolves to rounding of
+    # themselves rather than of the axial modes' lambda (EA / P ~ 1e4 above them).
+    flexibility = factor.T @ lu_solve(lu_factor(stiffness, check_finite=False), factor,
+                                      check_finite=False)
+    inverse_values, left, right = eig(flexibility, left=True, right=True,
+                                      check_finite=False, overwrite_a=True)
+    order = np.argsort(-inverse_values.real)
+    values = 1.0 / inverse_values
     if damping_basis is None:
         damping_basis = _damping_basis(count)
     basis_count = min(len(order), max(count, damping_basis))

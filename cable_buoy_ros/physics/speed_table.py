@@ -24,12 +24,8 @@ Certification, per piece, when it is built:
   damping ratio that passes through zero);
 * plus the direct computation's own rounding, measured on the piece (the
   largest difference between its results at each check point and 1e-12 away,
-  times 10): the full
-  model's lowest in-plane eigenvalue comes from a dense eigenproblem whose
-  axial stiffness ``EA`` is 1e5 times the tension, so its relative rounding is
-  1e-8 to 2e-7, and 1e-10 to 2e-9 for its other in-plane modes (the other
-  models' columns are at 1e-12 or below).  No interpolant can
-  follow the direct computation closer than it follows itself;
+  times 10; 1e-12 or below for every column of every model).  No interpolant
+  can follow the direct computation closer than it follows itself;
 * a piece that fails is halved, down to ``MIN_WIDTH``; below that it is left
   to the direct computation.
 

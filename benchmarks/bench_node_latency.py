@@ -9,8 +9,8 @@ each frequency model.  The next current is sent once the node is idle again
 (its last output, ``~/out_of_plane_damping_ratios``, arrived), unless ``--back-to-back``.  The
 first ``--warmup`` changes are discarded.  The node prepares its fast path
 (``physics.SpeedTable``) in the background; the timing starts once its status says
-the fast path answered every current of a round of the 21 speeds used (so the
-figures are those of a prepared node; ``--no-prepare`` times from the start).
+the fast path answered every current of a round of the 21 speeds used and has
+no piece left to prepare (so the figures are those of a prepared node; ``--no-prepare`` times from the start).
 
 For scale, ``relay`` in the same run is a bare rclpy node that subscribes to the
 current and publishes one Float64MultiArray on ``~/in_plane_frequencies`` and one on
@@ -114,12 +114,15 @@ def measure(model: str, changes: int, warmup: int, domain: int,
         QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                    durability=DurabilityPolicy.TRANSIENT_LOCAL))
     answers: list[int] = []
+    preparing: list[bool] = []
 
     def on_diagnostics(msg):
         for status in msg.status:
             for pair in status.values:
                 if pair.key == "fast path answers":
                     answers.append(int(pair.value.split("/")[0]))
+                elif pair.key == "fast path pieces":
+                    preparing.append(pair.value.endswith("preparing"))
     node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics,
                              QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
     publisher = node.create_publisher(TwistStamped, "/current", qos_profile_sensor_data)
@@ -156,7 +159,7 @@ def measure(model: str, changes: int, warmup: int, domain: int,
             count = len(answers)
             while len(answers) == count and time.perf_counter() < end:
                 executor.spin_once(timeout_sec=0.05)
-            if answers and answers[-1] - before >= 21:
+            if answers and answers[-1] - before >= 21 and not preparing[-1]:
                 break
             if time.monotonic() > deadline:
                 raise RuntimeError("the fast path was not ready after 900 s")

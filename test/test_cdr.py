@@ -324,6 +324,17 @@ def test_analysis_outputs_take_one_diameter_for_all(analyses):
     assert_same_cdr(encoded[1].markers, messages.marker_array(analyses[1], "", 1, 0.6))
 
 
+def test_first_output_is_what_encode_publishes_first(analyses):
+    from cable_buoy_ros.monitor.monitor import AnalysisOutput
+    for analysis in analyses:
+        publication = AnalysisOutput(analysis, 5 * S + 7, "anchor")
+        topic, data = cdr.first_output(publication)
+        assert topic == "in_plane_frequencies"
+        assert (topic, data) == cdr.encode([publication])[0][0]
+        assert_same_cdr(data, messages.frequencies_message(analysis.in_plane_hz,
+                                                           "in_plane_hz"))
+
+
 # -------------------------------------------------------------- decoder
 def twist_message(rng, frame_id: str, stamp_ns: int):
     from geometry_msgs.msg import TwistStamped

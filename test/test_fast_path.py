@@ -37,6 +37,18 @@ def test_direct_until_prepared_then_fast_and_equal():
         [a.classification for a in first.shedding]
     pieces, answers = dict(analyzer.status_values()).values()
     assert pieces.startswith(f"{2 * NEIGHBOURS + 1} of ") and answers == "1/2"
+    assert not pieces.endswith("preparing")
+    # what the node answers at once: the table's answer, or None where only direct can
+    assert analyzer.from_table(TABLE1, 0.6, 0.2, TAUT).in_plane_hz.tolist() == \
+        again.in_plane_hz.tolist()
+    assert analyzer.fast_answers == 2
+    assert analyzer.from_table(TABLE1, 2.4, 0.0, TAUT) is None           # piece not built
+    assert analyzer.from_table(TABLE1, 0.6, 0.2, AnalysisSettings(model="taut", mode_count=4)) \
+        is None                                                          # other settings
+    analyzer(TABLE1, 2.4, 0.0, TAUT)                  # uncovered: wanted, being prepared
+    assert dict(analyzer.status_values())["fast path pieces"].endswith(", preparing")
+    analyzer.enabled = False
+    assert analyzer.from_table(TABLE1, 0.6, 0.2, TAUT) is None
 
 
 def test_a_parameter_change_drops_the_table():

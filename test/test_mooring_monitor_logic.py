@@ -49,6 +49,27 @@ def test_analysis_equals_physics_for_the_same_input():
     assert monitor.analysis is update.analysis
 
 
+def test_a_result_older_than_the_one_taken_is_dropped():
+    # the node answers a covered current at once while the worker may still compute an
+    # older one: that older result must not replace the newer analysis
+    monitor = Monitor({"modes.model": "taut"})
+    older = monitor.on_current(0.3, 0.0, 1 * S, 1 * S)
+    newer = monitor.on_current(0.6, 0.0, 2 * S, 2 * S)
+    assert newer.request.sequence == older.request.sequence + 1
+    answer = analyze(monitor.system, 0.6, 0.0, monitor.settings)
+    settled = monitor.settle(newer, 2 * S, answer)
+    assert settled.update.analysis is answer and monitor.analysis is answer
+    late = monitor.on_analysis(older.request, monitor.compute(older.request), 3 * S)
+    assert late.publications == () and late.update is None
+    assert monitor.analysis is answer and monitor.counts["analyses_dropped"] == 1
+    # in order, both are taken
+    first = monitor.on_current(0.9, 0.0, 4 * S, 4 * S)
+    second = monitor.on_current(1.2, 0.0, 5 * S, 5 * S)
+    for step in (first, second):
+        assert monitor.on_analysis(step.request, monitor.compute(step.request), 6 * S).update.ok
+    assert monitor.current == (1.2, 0.0) and monitor.counts["analyses_dropped"] == 1
+
+
 @pytest.mark.parametrize("east, north, reason", [
     (math.nan, 0.0, "not finite"),
     (0.0, math.inf, "not finite"),

@@ -65,6 +65,7 @@ __all__ = [
     "ANALYSIS_TOPICS",
     "DIAGNOSTICS_TOPIC",
     "encode",
+    "first_output",
 ]
 
 EQUILIBRIUM_FIELDS: tuple[str, ...] = (
@@ -951,6 +952,14 @@ ANALYSIS_TOPICS = ("in_plane_frequencies", "out_of_plane_frequencies", "equilibr
                    "out_of_plane_damping_ratios")
 """The node's analysis outputs, relative to ``~`` (its fully qualified name), in order."""
 DIAGNOSTICS_TOPIC = "/diagnostics"
+
+
+def first_output(publication) -> tuple[str, bytes]:
+    """``~/in_plane_frequencies`` of an ``AnalysisOutput`` alone, as :func:`encode` gives it
+    first: the output a supervisor waits for, which the node publishes before it encodes
+    the other six."""
+    return ANALYSIS_TOPICS[0], frequencies([publication.analysis.in_plane_hz],
+                                           IN_PLANE_LABEL)[0]
 
 
 def encode(publications: Sequence) -> list[list[tuple[str, bytes]]]:

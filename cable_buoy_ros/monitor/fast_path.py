@@ -46,6 +46,9 @@ class FastPathAnalyzer:
         self.direct_answers = 0
 
     def __call__(self, system, east: float, north: float, settings):
+        result = self.from_table(system, east, north, settings)
+        if result is not None:
+            return result
         if not self.enabled:
             self.direct_answers += 1
             return physics.analyze(system, east, north, settings)
@@ -53,10 +56,6 @@ class FastPathAnalyzer:
         speed = math.hypot(east, north)
         covered = False
         if table is not None and table.system == system and table.settings == settings:
-            result = table.analyze(east, north)
-            if result is not None:
-                self.fast_answers += 1
-                return result
             index = table.base_index(speed)
             covered = index is None or table.is_built(index)   # above the table: nothing to do
         # the answer first: preparation starts after it, so it never competes with the
@@ -73,6 +72,22 @@ class FastPathAnalyzer:
                     self._wanted = self._wanted[-(WANTED_LIMIT - 1):] + [speed]
                     self._lock.notify_all()
 
+    def from_table(self, system, east: float, north: float, settings):
+        """The table's answer, or None where it has none (not prepared, declined, other
+        parameters, disabled): tens of microseconds, so the node gives it at once, in the
+        callback that received the current, and leaves the rest to its worker."""
+        table = self._table
+        if not self.enabled or table is None or table.system != system \
+                or table.settings != settings:
+            return None
+        try:
+            result = table.analyze(east, north)
+        except Exception:  # noqa: BLE001 -- the direct computation then answers, or says why
+            return None
+        if result is not None:
+            self.fast_answers += 1
+        return result
+
     def status_values(self) -> list[tuple[str, str]]:
         """The fast path's state for the diagnostic status."""
         table = self._table
@@ -82,6 +97,8 @@ class FastPathAnalyzer:
             pieces = "none"
         else:
             pieces = f"{table.built_count} of {len(table.base_pieces)} built"
+            if self._has_work():
+                pieces += ", preparing"
         return [("fast path pieces", pieces),
                 ("fast path answers", f"{self.fast_answers}/"
                                       f"{self.fast_answers + self.direct_answers}")]

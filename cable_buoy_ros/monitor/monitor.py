@@ -28,13 +28,16 @@ Inputs
 :meth:`Monitor.on_tick` (node time): the periodic diagnostics.
 :meth:`Monitor.on_analysis` (a request and its :meth:`Monitor.compute` result):
     a result computed for parameters that have changed since is dropped (the
-    change requested a new analysis); a failure -- infeasible (the current lays
+    change requested a new analysis), and so is one older than a result already
+    taken (the node answers a current its fast path covers at once, while an
+    older one may still be computing); a failure -- infeasible (the current lays
     the cable on the seabed) or numerical, whatever the reason -- is an ERROR
     naming it, and the last good analysis stays the published one.
 
 The node computes requests on a worker thread (the executor stays free for
-parameter services and diagnostics), keeping only the newest pending request;
-the replay computes each at once (:meth:`Monitor.settle`).
+parameter services and diagnostics), keeping only the newest pending request,
+except those its fast path answers at once (:meth:`Monitor.settle` with the
+answer); the replay computes each at once (:meth:`Monitor.settle`).
 
 Publications
 ------------
@@ -325,6 +328,7 @@ class AnalysisRequest:
     system: SystemParameters
     settings: AnalysisSettings
     generation: int     # of the parameters it was requested with
+    sequence: int       # requests made before it, by this monitor
 
 
 @dataclass(frozen=True)
@@ -525,6 +529,8 @@ class Monitor:
         self._system: SystemParameters = system
         self._settings: AnalysisSettings = settings
         self._generation = 0
+        self._requests = 0              # AnalysisRequest.sequence of the next one
+        self._settled = -1              # sequence of the last result taken
         self._namespace = namespace.strip("/")
         parts = [p for p in self._namespace.split("/") if p]
         self.status_name = "/" + "/".join(parts + [node_name]) + ": " + TASK_NAME
@@ -754,10 +760,12 @@ class Monitor:
 
     def on_analysis(self, request: AnalysisRequest, result, now_ns: int) -> Step:
         """The result of :meth:`compute` for ``request``: published, or dropped if the
-        parameters changed since it was requested (they requested a new analysis)."""
-        if request.generation != self._generation:
+        parameters changed since it was requested (they requested a new analysis) or the
+        result of a later request was taken first."""
+        if request.generation != self._generation or request.sequence < self._settled:
             self.counts["analyses_dropped"] += 1
             return Step()
+        self._settled = request.sequence
         if isinstance(result, AnalysisFailure):
             self._analysis_error = result.reason
             self.counts["analyses_failed"] += 1
@@ -803,12 +811,15 @@ class Monitor:
         self._mode_tracks = tracks
         return identities
 
-    def settle(self, step: Step, now_ns: int) -> Step:
-        """``step`` with its analysis request computed at once and handed back (the replay,
-        the tests); the node computes on a worker thread instead."""
+    def settle(self, step: Step, now_ns: int, result=None) -> Step:
+        """``step`` with its analysis request computed at once (or answered by ``result``,
+        an Analysis already made for it) and handed back: the replay, the tests, and the
+        node's fast-path answers; the node computes the others on a worker thread."""
         if step.request is None:
             return step
-        return step.then(self.on_analysis(step.request, self.compute(step.request), now_ns))
+        if result is None:
+            result = self.compute(step.request)
+        return step.then(self.on_analysis(step.request, result, now_ns))
 
     # -------------------------------------------------------------- parameters
     def check_parameters(self, mapping: Mapping[str, Any], base=None
@@ -868,8 +879,9 @@ class Monitor:
 
     # ---------------------------------------------------------------- analysis
     def _request(self, cause: str) -> AnalysisRequest:
+        self._requests += 1
         return AnalysisRequest(cause, self._current_stamp_ns, self._current, self._system,
-                               self._settings, self._generation)
+                               self._settings, self._generation, self._requests - 1)
 
     def _step(self, now_ns: int, *, outputs=(), logs=(), update=None, parameters=None,
               request=None, mirror=None, republish=False) -> Step:

@@ -10,11 +10,11 @@ everything (validation, deadband, hysteresis, staleness, diagnostic content)
 and :func:`cable_buoy_ros.ros.messages.current_from_cdr` reads the current and
 :mod:`cable_buoy_ros.monitor.cdr` serializes the outputs, as in the offline replay (the
 same bytes); this module wires them to topics,
-parameters, timers and the executor.  Analyses run on a worker thread; a second
-thread prepares the fast path of the parameters in use
-(:class:`cable_buoy_ros.monitor.fast_path.FastPathAnalyzer`): until its table
-covers a speed, that speed is computed directly, and a parameter change drops
-the table and starts a new one.
+parameters, timers and the executor.  A second thread prepares the fast path
+of the parameters in use (:class:`cable_buoy_ros.monitor.fast_path.FastPathAnalyzer`),
+whose table answers a current in the callback that received it; until the
+table covers a speed, that speed is computed directly on a worker thread, and a
+parameter change drops the table and starts a new one.
 
 Topics (relative to the node's namespace; ``~`` = ``<ns>/mooring_monitor``)
 
@@ -33,14 +33,15 @@ topic                            type                                  QoS
 ===============================  ====================================  ==========================
 
 Coalescing and responsiveness: the ``current`` subscription keeps only the
-newest sample in the middleware (keep last 1); its callback stores the message
-and triggers a guard condition whose callback hands the monitor's analysis
-request to a worker thread.  The worker keeps one pending request, the newest
-(a newer current or a parameter change replaces it), and posts each result back
-through a second guard condition, where the monitor publishes it or drops it
-if the parameters changed meanwhile.  So a storm costs neither memory nor stale
-work, and the executor -- parameter services, the diagnostics timer -- is never
-blocked by an analysis, however long (``modes.count`` at its maximum).
+newest sample in the middleware (keep last 1).  Its callback answers the
+current at once where the fast path's table does (tens of microseconds), and
+otherwise hands the monitor's analysis request to a worker thread.  The worker
+keeps one pending request, the newest (a newer current or a parameter change
+replaces it), and posts each result back through a guard condition, where the
+monitor publishes it or drops it if the parameters changed meanwhile or a
+newer current has been answered since.  So a storm costs neither memory nor
+stale work, and the executor -- parameter services, the diagnostics timer -- is
+never blocked by an analysis, however long (``modes.count`` at its maximum).
 
 Parameters: every model input of :data:`cable_buoy_ros.physics.PARAMETER_SPECS`
 and every option of :data:`cable_buoy_ros.monitor.monitor.OPTION_SPECS`
@@ -76,6 +77,7 @@ from __future__ import annotations
 import contextlib
 import math
 import os
+import signal
 import sys
 import threading
 import time
@@ -101,8 +103,8 @@ from visualization_msgs.msg import MarkerArray
 
 from cable_buoy_ros.monitor import cdr
 from cable_buoy_ros.monitor.fast_path import FastPathAnalyzer
-from cable_buoy_ros.monitor.monitor import (OPTION_SPECS, AnalysisRequest, Monitor, Step,
-                                            check_node_parameters)
+from cable_buoy_ros.monitor.monitor import (OPTION_SPECS, AnalysisOutput, AnalysisRequest,
+                                            Monitor, Step, check_node_parameters)
 from cable_buoy_ros.monitor.threads import limit_blas_threads
 from cable_buoy_ros.physics import PARAMETER_SPECS, InfeasibleSystemError, ParameterError
 from cable_buoy_ros.ros import messages
@@ -169,6 +171,11 @@ class _AnalysisWorker:
             self._pending = request
             self._lock.notify()
 
+    def cancel(self) -> None:
+        """Drop the pending request (a newer one was answered without the worker)."""
+        with self._lock:
+            self._pending = None
+
     def take_done(self) -> list:
         with self._lock:
             done, self.done = self.done, []
@@ -234,10 +241,7 @@ class MooringMonitorNode(Node):
         super().__init__(NODE_NAME, automatically_declare_parameters_from_overrides=True,
                          **kwargs)
         self._mirroring = False
-        self._pending_current = False
         self._last_log: dict[str, float] = {}
-        self._latest_current: bytes | None = None
-        self._latest_received_ns = 0
         values = self._declare_all()
         try:
             split = check_node_parameters(values)
@@ -258,7 +262,6 @@ class MooringMonitorNode(Node):
         self._output_publishers[cdr.DIAGNOSTICS_TOPIC] = self.create_publisher(
             DiagnosticArray, cdr.DIAGNOSTICS_TOPIC, LATCHED_QOS)
 
-        self._current_guard = self.create_guard_condition(self._process_latest_current)
         self._done_guard = self.create_guard_condition(self._process_analyses)
         self._worker = _AnalysisWorker(self.monitor.compute, self._done_guard.trigger)
         self._preparer = _TablePreparer(self.fast_path)
@@ -345,26 +348,23 @@ class MooringMonitorNode(Node):
 
     # ---------------------------------------------------------------- inputs
     def _on_current(self, msg: bytes) -> None:
-        """Store the newest current (CDR); the guard callback analyses it (coalescing)."""
-        self._latest_current = msg
-        self._latest_received_ns = self._now_ns()
-        if not self._pending_current:
-            self._pending_current = True
-            self._current_guard.trigger()
-
-    def _process_latest_current(self) -> None:
-        self._pending_current = False
-        msg, self._latest_current = self._latest_current, None
-        if msg is None:
-            return
+        """A current (CDR): answered here from the fast path's table, or by the worker."""
+        now_ns = self._now_ns()
         try:
             east, north, stamp_ns = messages.current_from_cdr(msg)
         except ValueError as exc:  # not from a ROS 2 middleware: rclpy cannot read it either
             if self._throttle("undecodable"):
                 self.get_logger().error(f"current message unreadable: {exc}")
             return
-        self._carry_out(self.monitor.on_current(east, north, stamp_ns,
-                                                self._latest_received_ns))
+        step = self.monitor.on_current(east, north, stamp_ns, now_ns)
+        request = step.request
+        if request is not None:
+            answer = self.fast_path.from_table(request.system, *request.current,
+                                               request.settings)
+            if answer is not None:
+                self._worker.cancel()
+                step = self.monitor.settle(step, now_ns, answer)
+        self._carry_out(step)
 
     def _on_buoy_parameters(self, msg: String) -> None:
         self._carry_out(self.monitor.on_parameters_message(msg.data, self._now_ns()))
@@ -378,9 +378,17 @@ class MooringMonitorNode(Node):
 
     # --------------------------------------------------------------- outputs
     def _carry_out(self, step: Step) -> None:
-        """Publish a step's publications in order, log its lines, mirror, queue its analysis."""
-        for encoded in cdr.encode(step.publications):
-            for topic, data in encoded:
+        """Publish a step's publications in order, log its lines, mirror, queue its analysis.
+
+        A step that starts with an analysis publishes its ``~/in_plane_frequencies`` before
+        encoding the rest (about half a millisecond of the latency to it)."""
+        publications = step.publications
+        early = bool(publications) and isinstance(publications[0], AnalysisOutput)
+        if early:
+            topic, data = cdr.first_output(publications[0])
+            self._output_publishers[topic].publish(data)
+        for index, encoded in enumerate(cdr.encode(publications)):
+            for topic, data in encoded[1:] if early and index == 0 else encoded:
                 self._output_publishers[topic].publish(data)
         for line in step.logs:
             if line.key is None or self._throttle(line.key, line.force):
@@ -431,6 +439,13 @@ class MooringMonitorNode(Node):
 
 def main(args=None) -> int:
     """Entry point: spin until SIGINT/SIGTERM; 0 on a clean exit, 1 on a bad configuration."""
+    # SIGINT without KeyboardInterrupt: rclpy's handler, installed by init in front of this
+    # one, shuts the context down, which ends spin (ExternalShutdownException) as SIGTERM
+    # does.  A KeyboardInterrupt would land in whatever Python frame runs -- a finaliser
+    # in the middle of a callback prints a traceback and is ignored.  A SIGINT ignored by
+    # the parent (a background job) stays ignored.
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        signal.signal(signal.SIGINT, lambda signum, frame: None)
     rclpy.init(args=args)
     # The fast path's preparing thread is pure Python much of the time; with CPython's
     # default 5 ms switch interval the executor would wait up to that long at every one of

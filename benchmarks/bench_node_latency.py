@@ -138,7 +138,7 @@ def measure(model: str, changes: int, warmup: int, domain: int,
 
         def send(i):
             # 0.2 .. 1.2 m/s, consecutive values 0.05 m/s or more apart (deadband 0.005)
-            msg.twist.linear.x = 0.2 + 0.05 * ((i * 7) % 21)
+            msg.twist.linear.x = 0.2 + 0.05 * ((i * 8) % 21)
             msg.twist.linear.y = 0.01 * (i % 3)
             stamp = (i + 1) * 1_000_000
             msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)

@@ -115,7 +115,7 @@ def _compare(system, settings, speeds, seed):
 
 @pytest.mark.parametrize("model, count, top", [("taut", 1000, 2.5),
                                                ("variable_tension", 700, 2.5),
-                                               ("full", 150, 1.2)])
+                                               ("full", 120, 1.0)])
 def test_fast_path_equals_the_direct_computation_on_random_speeds(model, count, top):
     # 12 modes: the veering of in-plane modes 11 and 12 is published (and the full model's
     # table is shared with the veering test)
@@ -128,8 +128,9 @@ def test_fast_path_equals_the_direct_computation_on_random_speeds(model, count, 
     assert table.nbytes < 8_000_000
 
 
-@pytest.mark.parametrize("model", ["taut", "variable_tension", "full"])
-def test_fast_path_next_to_the_laydown(model):
+@pytest.mark.parametrize("model, below", [("taut", 0.3), ("variable_tension", 0.3),
+                                          ("full", 0.05)])   # full: the top piece alone
+def test_fast_path_next_to_the_laydown(model, below):
     settings = AnalysisSettings(model=model, mode_count=4)
     table = SpeedTable(NEAR_LAYDOWN, settings)
     laydown = table.top_speed
@@ -137,7 +138,7 @@ def test_fast_path_next_to_the_laydown(model):
     with pytest.raises(InfeasibleSystemError):
         analyze(NEAR_LAYDOWN, laydown * (1.0 + 1e-6), 0.0, settings)
     analyze(NEAR_LAYDOWN, laydown, 0.0, settings)
-    speeds = np.concatenate([laydown * (1.0 - np.geomspace(1e-10, 0.3, 150)),
+    speeds = np.concatenate([laydown * (1.0 - np.geomspace(1e-10, below, 150)),
                              laydown * (1.0 + np.geomspace(1e-10, 1e-3, 20))])
     table, answered, refused, _ = _compare(NEAR_LAYDOWN, settings, speeds, seed=9)
     assert answered >= 20

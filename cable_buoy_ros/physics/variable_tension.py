@@ -74,27 +74,18 @@ def variable_tension_eigenvalues(system: SystemParameters, equilibrium: Equilibr
     tension_buoy = float(equilibrium.tension_at_buoy)
     virtual_mass = system.cable_virtual_mass_per_length
     buoy_mass = system.buoy_virtual_mass
-    mass_ratio = system.mass_ratio
 
-    basis_eta = out_of_plane_eigenvalues(mass_ratio, count=basis_size)
-    # Products of basis slopes oscillate up to 2 eta_max over the cable.
-    xi, weights = _gauss_legendre(32 * (int(basis_eta[-1]) // 32 + 2))
+    xi, weights, values, slopes = _ritz_basis(system.mass_ratio, basis_size, length,
+                                              virtual_mass, buoy_mass)
     arc_length = xi * length
     tension, curvature, load_above = _profiles(system, equilibrium, arc_length)
-
-    # Basis phi_j(xi) = sin(eta_j xi); generalised mass per mode (diagonal by orthogonality).
-    phase = np.multiply.outer(xi, basis_eta)
-    modal_mass = virtual_mass * length * (0.5 - np.sin(2 * basis_eta) / (4 * basis_eta)) \
-        + buoy_mass * np.sin(basis_eta)**2
-    scale = 1.0 / np.sqrt(modal_mass)
-    slopes = np.cos(phase) * (basis_eta * scale / length)           # d phi_j / dS, mass-normalised
     stiffness = slopes.T @ ((weights * length * tension)[:, None] * slopes)
     omega_squared, vectors = eigh(stiffness, driver="evd")
     frequency_unit = tension_buoy / (virtual_mass * length**2)      # omega^2 per eta^2
     out_of_plane = np.sqrt(omega_squared[:count] / frequency_unit)
 
     # Stretching coupling c_j = int K v_j dS of each string mode v_j.
-    basis_coupling = (np.sin(phase) * scale).T @ (weights * length * curvature)
+    basis_coupling = values.T @ (weights * length * curvature)
     coupling = vectors.T @ basis_coupling
     # Modes beyond the basis enter with their static share: the static compliance
     # int (int_S^L K)^2 / P dS is sum_j c_j^2 / omega_j^2 over all modes.  (Their next term,
@@ -118,6 +109,27 @@ def variable_tension_eigenvalues(system: SystemParameters, equilibrium: Equilibr
     axial_u = 1.0 / (buoy_mass * frequency_unit * axial_compliance)
     in_plane = np.sqrt(_secular_roots(poles, pole_weights, constant, count, axial_u))
     return in_plane, out_of_plane
+
+
+@lru_cache(maxsize=4)
+def _ritz_basis(mass_ratio: float, basis_size: int, length: float, virtual_mass: float,
+                buoy_mass: float):
+    """Quadrature nodes and weights on [0, 1], and the mass-normalised basis and its slopes
+    there (points x basis): they depend on the parameter set alone, not on the current, and
+    cost half an update (kept for the few mode-count levels in use; read-only)."""
+    basis_eta = out_of_plane_eigenvalues(mass_ratio, count=basis_size)
+    # Products of basis slopes oscillate up to 2 eta_max over the cable.
+    xi, weights = _gauss_legendre(32 * (int(basis_eta[-1]) // 32 + 2))
+    # Basis phi_j(xi) = sin(eta_j xi); generalised mass per mode (diagonal by orthogonality).
+    phase = np.multiply.outer(xi, basis_eta)
+    modal_mass = virtual_mass * length * (0.5 - np.sin(2 * basis_eta) / (4 * basis_eta)) \
+        + buoy_mass * np.sin(basis_eta)**2
+    scale = 1.0 / np.sqrt(modal_mass)
+    values = np.sin(phase) * scale                                  # phi_j, mass-normalised
+    slopes = np.cos(phase) * (basis_eta * scale / length)           # d phi_j / dS
+    for array in (values, slopes):
+        array.flags.writeable = False
+    return xi, weights, values, slopes
 
 
 def _secular_roots(poles, pole_weights, constant, count, axial_u):

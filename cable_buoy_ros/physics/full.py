@@ -497,7 +497,10 @@ def modal_assurance(first, second) -> np.ndarray:
     """MAC matrix ``|a_i . b_j|^2 / (|a_i|^2 |b_j|^2)`` of two sets of shapes (rows)."""
     first, second = np.asarray(first, float), np.asarray(second, float)
     product = first @ second.T
-    return product**2 / np.outer(np.sum(first**2, axis=1), np.sum(second**2, axis=1))
+    product *= product
+    product /= np.einsum("ij,ij->i", first, first)[:, None]
+    product /= np.einsum("ij,ij->i", second, second)
+    return product
 
 
 def match_modes(previous_shapes, shapes) -> np.ndarray:
@@ -526,6 +529,11 @@ def track_modes(previous_ids, previous_shapes, shapes) -> np.ndarray:
     frequency where it was first seen.
     """
     previous_ids = np.asarray(previous_ids, dtype=int)
+    if len(previous_shapes) == len(shapes):      # the usual case: a permutation
+        rows, columns = linear_sum_assignment(-modal_assurance(previous_shapes, shapes))
+        ids = np.empty(len(shapes), dtype=int)
+        ids[columns] = previous_ids[rows]
+        return ids
     matched = match_modes(previous_shapes, shapes)
     ids = np.zeros(len(shapes), dtype=int)
     paired = matched >= 0

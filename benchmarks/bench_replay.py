@@ -1,16 +1,22 @@
 """Offline replay throughput and memory: ``cable-buoy replay`` on a 24 h, 1 Hz record.
 
     python benchmarks/bench_replay.py [--hours 24] [--models taut variable_tension]
-                                      [--limit N] [--csv-only] [--profile] [--json FILE]
+                                      [--limit N] [--csv-only] [--topics NAME ...]
+                                      [--profile] [--json FILE]
 
 For each frequency model it writes a synthetic record (make-sample-bag, mcap),
 replays it into an output bag (the full node output, as the CLI does) and
 reports messages/s, wall time, and the peak memory of the replay (tracemalloc
 peak of Python allocations during the run, and the process's ru_maxrss
 increase).  ``--csv-only`` adds a pass that writes only the CSV table
-(``cable-buoy replay IN_BAG --csv FILE``: the node's messages are not built).  ``--profile`` prints where the time goes per message
-(cProfile, so inflated): reading, decoding, the batched physics, the
-monitor's decisions and status, serializing (cdr) and writing.
+(``cable-buoy replay IN_BAG --csv FILE``: the node's messages are not built).
+``--topics NAME ...`` adds a pass into an output bag of only these outputs
+(``cable-buoy replay IN_BAG OUT_BAG --topics NAME ...``), e.g. all but
+``cable_shape`` and ``markers``: ``--topics in_plane_frequencies
+out_of_plane_frequencies equilibrium in_plane_damping_ratios
+out_of_plane_damping_ratios diagnostics``.  ``--profile`` prints where the time
+goes per message (cProfile, so inflated): reading, decoding, the batched
+physics, the monitor's decisions and status, serializing (cdr) and writing.
 
 Every input message is processed: currents within the node's 5 mm/s deadband
 produce no output, exactly as in the node, and the counts are reported.
@@ -20,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import cProfile
+import dataclasses
 import json
 import pstats
 import resource
@@ -57,17 +64,20 @@ def _limited_bag(src: Path, dst: Path, limit: int) -> Path:
 
 
 def run(model: str, bag: Path, workdir: Path, profile: bool, csv_only: bool = False,
-        trace: int = 0) -> dict:
+        trace: int = 0, topics: list[str] | None = None) -> dict:
     config = config_from_params_file(REPO / "config" / "table1.yaml")
     config.parameters["modes.model"] = model
     out = {}
-    passes = [("with_output_bag", workdir / f"out_{model}", None)]
+    passes = [("with_output_bag", workdir / f"out_{model}", None, config)]
     if csv_only:
-        passes.append(("csv_only", None, workdir / f"out_{model}.csv"))
-    for label, out_bag, csv_path in passes:
+        passes.append(("csv_only", None, workdir / f"out_{model}.csv", config))
+    if topics:
+        passes.append(("topics_subset", workdir / f"out_{model}_subset", None,
+                       dataclasses.replace(config, topics=topics)))
+    for label, out_bag, csv_path, pass_config in passes:
         rss0 = _maxrss_kib()
         t0 = time.perf_counter()
-        result = replay_bag(bag, out_bag, config, csv_path=csv_path, progress=False,
+        result = replay_bag(bag, out_bag, pass_config, csv_path=csv_path, progress=False,
                             overwrite=True)
         seconds = time.perf_counter() - t0
         out[label] = {
@@ -131,6 +141,8 @@ def main(argv=None) -> int:
     parser.add_argument("--profile", action="store_true")
     parser.add_argument("--csv-only", action="store_true",
                         help="also time a replay that writes only the CSV table")
+    parser.add_argument("--topics", nargs="+", metavar="NAME",
+                        help="also time a replay into an output bag of only these outputs")
     parser.add_argument("--tracemalloc", type=int, default=0, metavar="N",
                         help="also measure Python allocation peak on the first N messages")
     parser.add_argument("--json", help="write the results here")
@@ -150,7 +162,8 @@ def main(argv=None) -> int:
               f"generated in {generation:.1f} s" + (f"; replaying the first {args.limit}"
                                                     if args.limit else ""))
         for model in args.models:
-            r = run(model, bag, workdir, args.profile, args.csv_only, args.tracemalloc)
+            r = run(model, bag, workdir, args.profile, args.csv_only, args.tracemalloc,
+                    args.topics)
             results["models"][model] = r
             w = r["with_output_bag"]
             print(f"{model:17s} {w['messages_per_s']:9.0f} msg/s with output bag "
@@ -160,6 +173,11 @@ def main(argv=None) -> int:
             if "csv_only" in r:
                 print(f"{'':17s} {r['csv_only']['messages_per_s']:9.0f} msg/s CSV only "
                       f"({r['csv_only']['seconds']:.1f} s)")
+            if "topics_subset" in r:
+                t = r["topics_subset"]
+                print(f"{'':17s} {t['messages_per_s']:9.0f} msg/s with an output bag of "
+                      f"{' '.join(args.topics)} ({t['seconds']:.1f} s, "
+                      f"{t['output_bag_mib']} MiB out)")
             if "tracemalloc_peak_mib" in r:
                 t = r["tracemalloc_peak_mib"]
                 print(f"{'':17s} tracemalloc peak {t['peak_mib']} MiB over {t['messages']} "

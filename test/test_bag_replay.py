@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -18,9 +19,11 @@ from bag_helpers import (ANALYSIS_TOPICS, REPO, TAUT_PARAMS, cli_command, read_t
                          stamp_ns)
 from cable_buoy_ros.bags.bag_io import BagError, BagReader, BagWriter, qos_sensor_data
 from cable_buoy_ros.monitor.cdr import equilibrium_from_message, equilibrium_stamp_ns
-from cable_buoy_ros.bags.replay import config_from_params_file, output_topics, replay_bag
+from cable_buoy_ros.bags.replay import (OUTPUT_NAMES, ReplayConfig, config_from_params_file,
+                                        output_topics, replay_bag)
 from cable_buoy_ros.bags.sample_bag import write_sample_bag
 from cable_buoy_ros.bags.sample_record import SampleRecordConfig
+from cable_buoy_ros.physics import ParameterError
 
 PARAMS = TAUT_PARAMS   # see bag_helpers
 S = 1_000_000_000
@@ -75,6 +78,8 @@ def test_replay_publishes_what_the_node_publishes(bags, replayed):
     topics = list(output_topics()) + ["/current", "/buoy_parameters"]
     data = read_topics(out, topics)
     inputs = read_topics(bags["sqlite3"], ["/current", "/buoy_parameters"])
+    with BagReader(out) as reader:
+        assert list(reader.topics) == topics   # by default every output, in order
     # inputs are copied unchanged
     assert [t for t, _ in data["/current"]] == [t for t, _ in inputs["/current"]]
     n = len(data["/mooring_monitor/equilibrium"])
@@ -142,6 +147,65 @@ def test_replay_is_deterministic_and_storage_independent(bags, replayed, tmp_pat
     assert len(ma) == len(mb) > 3000
     assert ma == mb
     assert (tmp_path / "again" / "again.mcap").is_file()
+
+
+def _records(bag: Path) -> list[tuple[str, int, bytes]]:
+    with BagReader(bag) as reader:
+        return [(m.topic, m.timestamp, m.data) for m in reader.messages()]
+
+
+@pytest.mark.parametrize("topics", [
+    ("in_plane_frequencies", "out_of_plane_frequencies", "equilibrium",
+     "in_plane_damping_ratios", "out_of_plane_damping_ratios", "diagnostics"),
+    ("markers", "cable_shape"),     # no diagnostics (ticks without their content)
+    ("diagnostics",),               # no analysis encoded
+], ids=["without-shape-and-markers", "shape-and-markers", "diagnostics"])
+def test_topic_subset_writes_the_default_replays_messages_of_those_topics(
+        bags, replayed, tmp_path, topics):
+    """--topics: the output bag declares and holds exactly the chosen outputs and the
+    inputs, each message the one (same bytes, timestamp, order) of the default replay;
+    the CSV does not change."""
+    out, csv_path, _ = replayed
+    cli = run_cli("replay", bags["sqlite3"], tmp_path / "subset", "--params", PARAMS,
+                  "--csv", tmp_path / "subset.csv", "--topics", *topics)
+    assert cli.returncode == 0, cli.stderr
+    chosen = list(output_topics(names=topics))
+    assert len(chosen) == len(topics)
+    expected_topics = chosen + ["/current", "/buoy_parameters"]
+    with BagReader(tmp_path / "subset") as reader:
+        assert sorted(reader.topics) == sorted(expected_topics)
+        counts = {topic: reader.message_count([topic]) for topic in chosen}
+    assert all(counts.values()), counts
+    reference = [record for record in _records(out) if record[0] in expected_topics]
+    assert _records(tmp_path / "subset") == reference
+    assert (tmp_path / "subset.csv").read_bytes() == csv_path.read_bytes()
+
+
+def test_topics_of_the_replay_config_are_checked():
+    config = ReplayConfig(topics=["diagnostics", "equilibrium", "equilibrium"])
+    assert config.topics == ("equilibrium", "diagnostics")   # publication order, once
+    assert ReplayConfig().topics is None
+    assert OUTPUT_NAMES[-1] == "diagnostics" and len(OUTPUT_NAMES) == len(output_topics())
+    for topics, text in ((["equilibrium", "shape"], "unknown output topic 'shape' (valid: "
+                          + ", ".join(OUTPUT_NAMES) + ")"),
+                         ([], "topics names no output"),
+                         ("equilibrium", "topics must be a sequence of output names, not "
+                          "the string 'equilibrium'")):
+        with pytest.raises(ParameterError, match="^" + re.escape(text)):
+            ReplayConfig(topics=topics)
+
+
+def test_unknown_topic_exit_2_one_line_nothing_written(bags, tmp_path):
+    out_dir = tmp_path / "outputs"
+    out_dir.mkdir()
+    result = run_cli("replay", bags["mcap"], out_dir / "out", "--csv", out_dir / "out.csv",
+                     "--topics", "equilibrium", "cable_shapes")
+    assert result.returncode == 2, (result.stdout, result.stderr)
+    lines = result.stderr.strip().splitlines()
+    assert lines == ["cable-buoy replay: error: unknown output topic 'cable_shapes' (valid: "
+                     + ", ".join(OUTPUT_NAMES) + ")"]
+    assert result.stdout == ""
+    assert list(out_dir.iterdir()) == []
 
 
 def test_csv_columns_and_rows(replayed):

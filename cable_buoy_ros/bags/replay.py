@@ -25,8 +25,20 @@ input) is not written.
 
 The input topics are copied to the output bag unchanged, as ``ros2 bag
 record -a`` on the live system would have them, so the output alone can be
-plotted.  ``csv`` writes one row per current message (and per parameter
-re-analysis): the measured current and the published (last good) analysis.
+plotted.
+
+``ReplayConfig.topics`` (``cable-buoy replay --topics``) writes only some of the
+node's outputs, named as in :data:`OUTPUT_NAMES` (the analysis topics relative to
+the node, and ``diagnostics``); the default, None, writes all of them.  Only the
+written topics are declared in the output bag, each written message is the one the
+full replay writes (same bytes, timestamp and order), and the monitor's decisions do
+not change.  A publication none of whose topics is written is not encoded (the
+diagnostics, or a whole analysis); the seven outputs of an analysis are encoded
+together by :func:`cdr.encode` and those not written are dropped.  The input topics
+and the CSV are not affected.
+
+``csv`` writes one row per current message (and per parameter re-analysis): the
+measured current and the published (last good) analysis.
 
 Speed without a second code path: the bag is processed in chunks of
 :data:`CHUNK_MESSAGES` messages.  The currents of a chunk (up to the next
@@ -55,7 +67,7 @@ import time
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -69,8 +81,8 @@ from cable_buoy_ros.monitor.threads import DEFAULT_BLAS_THREADS, limit_blas_thre
 from cable_buoy_ros.physics import InfeasibleSystemError, ParameterError
 
 __all__ = ["ReplayConfig", "ReplayResult", "Replayer", "BatchedAnalyze", "replay_bag",
-           "config_from_params_file", "output_topics", "CURRENT_TYPE", "PARAMS_TYPE",
-           "CSV_COLUMNS_BASE", "CHUNK_MESSAGES"]
+           "config_from_params_file", "output_topics", "OUTPUT_NAMES", "CURRENT_TYPE",
+           "PARAMS_TYPE", "CSV_COLUMNS_BASE", "CHUNK_MESSAGES"]
 
 CURRENT_TYPE = "geometry_msgs/msg/TwistStamped"
 PARAMS_TYPE = "std_msgs/msg/String"
@@ -88,17 +100,49 @@ _OUTPUT_TYPES = (
 )
 
 
-def output_topics(node_name: str = NODE_NAME, namespace: str = "") -> dict[str, str]:
-    """The node's output topics, fully qualified, in publication order -> type."""
+OUTPUT_NAMES: tuple[str, ...] = cdr.ANALYSIS_TOPICS + ("diagnostics",)
+"""Names of the node's outputs for :attr:`ReplayConfig.topics`, in publication order: the
+analysis topics relative to the node (``~/equilibrium`` is ``equilibrium``) and
+``diagnostics`` for ``/diagnostics``."""
+
+
+def output_topics(node_name: str = NODE_NAME, namespace: str = "",
+                  names: Sequence[str] | None = None) -> dict[str, str]:
+    """The node's output topics, fully qualified, in publication order -> type.
+
+    Parameters
+    ----------
+    node_name, namespace : str
+        The node's name and namespace.
+    names : sequence of str, optional
+        Only the outputs of these :data:`OUTPUT_NAMES` (default: all).
+
+    Returns
+    -------
+    dict of str to str
+        Fully qualified topic -> message type.
+    """
     ns = "/" + namespace.strip("/") if namespace.strip("/") else ""
-    out = {f"{ns}/{node_name}/{name}": msgtype for name, msgtype in _OUTPUT_TYPES}
-    out[cdr.DIAGNOSTICS_TOPIC] = "diagnostic_msgs/msg/DiagnosticArray"
-    return out
+    topics = [(f"{ns}/{node_name}/{name}", msgtype) for name, msgtype in _OUTPUT_TYPES]
+    topics.append((cdr.DIAGNOSTICS_TOPIC, "diagnostic_msgs/msg/DiagnosticArray"))
+    return {topic: msgtype for name, (topic, msgtype) in zip(OUTPUT_NAMES, topics)
+            if names is None or name in names}
 
 
 @dataclass
 class ReplayConfig:
-    """How the node is configured: physics parameters, monitor options, name, topics."""
+    """How the node is configured (physics parameters, monitor options, name, topics) and
+    which of its outputs the replay writes.
+
+    ``topics`` names the outputs written to the output bag (:data:`OUTPUT_NAMES`), None
+    (the default) all of them; it is kept in publication order without repeats.
+
+    Raises
+    ------
+    ParameterError
+        ``topics`` is a string, empty, or names an unknown output (the message names it
+        and lists the valid ones).
+    """
 
     parameters: dict = field(default_factory=dict)
     options: dict = field(default_factory=dict)
@@ -107,6 +151,23 @@ class ReplayConfig:
     node_name: str = NODE_NAME
     namespace: str = ""
     ticks: bool = True   # the diagnostics timer (off: only the input-driven publications)
+    topics: tuple[str, ...] | None = None   # outputs written to the bag (None: all)
+
+    def __post_init__(self) -> None:
+        if self.topics is None:
+            return
+        if isinstance(self.topics, str):
+            raise ParameterError(f"topics must be a sequence of output names, not the "
+                                 f"string {self.topics!r}")
+        names = tuple(self.topics)
+        unknown = [name for name in names if name not in OUTPUT_NAMES]
+        if unknown:
+            raise ParameterError(
+                f"unknown output topic{'s' if len(unknown) > 1 else ''} "
+                f"{', '.join(map(repr, unknown))} (valid: {', '.join(OUTPUT_NAMES)})")
+        if not names:
+            raise ParameterError("topics names no output (None writes all of them)")
+        self.topics = tuple(name for name in OUTPUT_NAMES if name in names)
 
 
 def config_from_params_file(path: str | os.PathLike | None, **overrides) -> ReplayConfig:
@@ -209,9 +270,10 @@ class Replayer:
     :class:`~cable_buoy_ros.monitor.monitor.Step` are kept, at the input's bag
     timestamp, until :meth:`drain` encodes them all in one batch
     (:func:`cdr.encode`) and returns ``(topic, timestamp_ns, cdr_bytes)`` in the
-    node's publication order.  ``row`` (optional) receives ``(monitor, now_ns,
-    cause, outcome, east, north, update)`` after every current and parameter
-    re-analysis (the CSV's rows).  With ``publish=False`` the publications are
+    node's publication order, of the topics ``config.topics`` writes (a publication
+    with none of them is neither counted nor encoded).  ``row`` (optional) receives
+    ``(monitor, now_ns, cause, outcome, east, north, update)`` after every current and
+    parameter re-analysis (the CSV's rows).  With ``publish=False`` the publications are
     counted (:attr:`published`) but not encoded: a CSV-only replay does not pay
     for output nobody reads.
     """
@@ -228,25 +290,28 @@ class Replayer:
                                    analyze=self.analyze)
         except (ParameterError, InfeasibleSystemError) as exc:
             raise BagError(f"invalid configuration: {exc}") from None
-        topics = list(output_topics(config.node_name, config.namespace))
-        self._topic = dict(zip(cdr.ANALYSIS_TOPICS + (cdr.DIAGNOSTICS_TOPIC,), topics))
-        self._analysis_topics, self._diagnostics_topic = topics[:-1], topics[-1]
+        written = output_topics(config.node_name, config.namespace, config.topics)
+        # the topic names of cdr.encode -> the fully qualified topics written
+        self._topic = {name: topic for name, topic in zip(
+            cdr.ANALYSIS_TOPICS + (cdr.DIAGNOSTICS_TOPIC,),
+            output_topics(config.node_name, config.namespace)) if topic in written}
+        self._analysis_topics = [t for t in written if t != cdr.DIAGNOSTICS_TOPIC]
+        self._diagnostics_topics = [t for t in written if t == cdr.DIAGNOSTICS_TOPIC]
         self._last_input_ns: int | None = None
         self._outbox: list[tuple[int, Any]] = []     # (timestamp, publication or input)
         self.outcomes: dict[str, int] = {}
-        self.published: dict[str, int] = dict.fromkeys(topics, 0)
+        self.published: dict[str, int] = dict.fromkeys(written, 0)
 
     def _count(self, key: str) -> None:
         self.outcomes[key] = self.outcomes.get(key, 0) + 1
 
     def _carry_out(self, step, now_ns: int) -> None:
         for publication in step.publications:
-            if hasattr(publication, "analysis"):
-                for topic in self._analysis_topics:
-                    self.published[topic] += 1
-            else:
-                self.published[self._diagnostics_topic] += 1
-            if self.publish:
+            topics = (self._analysis_topics if hasattr(publication, "analysis")
+                      else self._diagnostics_topics)
+            for topic in topics:
+                self.published[topic] += 1
+            if self.publish and topics:
                 self._outbox.append((now_ns, publication))
 
     def _timer(self, now_ns: int) -> None:
@@ -254,10 +319,11 @@ class Replayer:
         after it) up to ``now_ns`` (excluded: this input comes first)."""
         period = round(self.monitor.diagnostic_period * _NS)
         last = self._last_input_ns
+        writes_ticks = self.publish and bool(self._diagnostics_topics)
         if self.config.ticks and last is not None and now_ns > last:
             tick = -(-last // period) * period
             while tick < now_ns:
-                self._carry_out(self.monitor.on_tick(tick, content=self.publish), tick)
+                self._carry_out(self.monitor.on_tick(tick, content=writes_ticks), tick)
                 tick += period
         if last is None or now_ns > last:
             self._last_input_ns = now_ns
@@ -272,7 +338,7 @@ class Replayer:
                 published.append((item[0], stamp, item[1]))
             else:
                 published.extend((self._topic[topic], stamp, data)
-                                 for topic, data in next(encoded))
+                                 for topic, data in next(encoded) if topic in self._topic)
         self._outbox = []
         return published
 
@@ -503,7 +569,8 @@ def replay_bag(in_bag: str | os.PathLike, out_bag: str | os.PathLike | None,
 
     ``out_bag=None`` makes the node's decisions without building its
     messages (with ``csv_path``, or for benchmarks); ``result.outputs`` still
-    counts what it would have published.  ``on_progress(done, total)`` is called after
+    counts what it would have written.  ``config.topics`` chooses the outputs written
+    (default: all the node publishes).  ``on_progress(done, total)`` is called after
     every chunk of messages (the archive replay reports it across workers); ``progress``
     is the terminal progress bar.  Raises BagError (one line) for an unreadable, corrupt,
     truncated, empty or wrong-typed bag or an invalid configuration; no
@@ -537,8 +604,8 @@ def replay_bag(in_bag: str | os.PathLike, out_bag: str | os.PathLike | None,
             if out_bag is not None:
                 writer = stack.enter_context(BagWriter(out_bag, storage, overwrite=overwrite,
                                                      compress=compress))
-                for topic, msgtype in output_topics(config.node_name,
-                                                    config.namespace).items():
+                for topic, msgtype in output_topics(config.node_name, config.namespace,
+                                                    config.topics).items():
                     writer.add_topic(topic, msgtype, qos_latched())
                 if copy_inputs:
                     for topic in inputs:

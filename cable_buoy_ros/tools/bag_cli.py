@@ -90,10 +90,12 @@ def _make_sample_bag(args) -> int:
 def _replay(args) -> int:
     from cable_buoy_ros.bags.replay import config_from_params_file, replay_bag
 
+    # the configuration first: an OUT_BAG taken for a --topics name is named as unknown
+    config = config_from_params_file(args.params, current_topic=args.current_topic,
+                                     parameters_topic=args.parameters_topic,
+                                     topics=args.topics)
     if args.out_bag is None and args.csv is None:
         raise BagError("nothing to write: give OUT_BAG, --csv FILE or both")
-    config = config_from_params_file(args.params, current_topic=args.current_topic,
-                                     parameters_topic=args.parameters_topic)
     result = replay_bag(args.in_bag, args.out_bag, config, csv_path=args.csv,
                         storage=args.storage, progress=args.progress, overwrite=args.force,
                         compress=args.compress)
@@ -175,6 +177,11 @@ def register(subparsers) -> None:
                    help="output storage (default: that of the input)")
     p.add_argument("--compress", action="store_true",
                    help="zstd chunk compression of the output (mcap only)")
+    p.add_argument("--topics", nargs="+", metavar="NAME",
+                   help="write only these of the node's outputs to OUT_BAG (default: all "
+                        "it publishes): its topic names without the node's prefix, "
+                        "in_plane_frequencies ... out_of_plane_damping_ratios, or "
+                        "diagnostics; the input topics are copied, the CSV is unaffected")
     p.add_argument("--current-topic", default="/current")
     p.add_argument("--parameters-topic", default="/buoy_parameters")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,

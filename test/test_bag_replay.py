@@ -484,3 +484,26 @@ def test_blas_threads_change_the_numbers_only_within_rounding(bags, replayed, tm
                 continue
             worst = max(worst, abs(fx - fy) / max(abs(fx), 1e-300))
     assert worst <= 1e-9
+
+
+def test_replay_builds_a_fast_path_piece_only_where_currents_keep_falling():
+    from cable_buoy_ros.bags.replay import PIECE_AFTER, BatchedAnalyze
+    from cable_buoy_ros.physics import AnalysisSettings, SystemParameters, analyze
+    system, settings = SystemParameters(), AnalysisSettings(model="variable_tension")
+    batched = BatchedAnalyze()
+    rng = np.random.default_rng(3)
+    busy = [(float(v), 0.05) for v in rng.uniform(0.55, 0.7, 2 * PIECE_AFTER + 20)]
+    rare = [(1.6, 0.0), (1.61, 0.0)]                 # two currents: not worth a piece
+    for start in range(0, len(busy), 64):
+        batched.prepare(system, settings, busy[start:start + 64] + rare)
+    table = batched.table
+    assert table is not None
+    assert table.is_built(table.base_index(0.6))
+    assert not table.is_built(table.base_index(1.6))
+    assert table.built_count == 1
+    for east, north in busy[-64:] + rare:
+        fast, direct = batched(system, east, north, settings), analyze(system, east, north,
+                                                                        settings)
+        np.testing.assert_allclose(fast.in_plane_hz, direct.in_plane_hz, rtol=1e-9)
+        assert [a.classification for a in fast.shedding] == \
+            [a.classification for a in direct.shedding]

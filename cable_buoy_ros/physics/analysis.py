@@ -250,7 +250,7 @@ def analyze(system: SystemParameters, current_east: float, current_north: float 
 
 def analyze_batch(system: SystemParameters, current_east, current_north,
                   settings: AnalysisSettings = AnalysisSettings(),
-                  table=None) -> list[Analysis]:
+                  table=None, build: bool = True) -> list[Analysis]:
     """:func:`analyze` for many currents: item i is ``analyze(system, e[i], n[i], settings)``.
 
     For the taut model the currents go in blocks of :data:`BATCH_BLOCK`,
@@ -269,6 +269,9 @@ def analyze_batch(system: SystemParameters, current_east, current_north,
         The fast path for this system and settings: its pieces for these
         speeds are built (if not yet) and answer every current they certify;
         the others are analysed directly.
+    build : bool
+        False: only the pieces of ``table`` already built answer (the caller
+        decides which are worth building).
 
     Raises
     ------
@@ -285,7 +288,8 @@ def analyze_batch(system: SystemParameters, current_east, current_north,
     if table is not None:
         if table.system != system or table.settings != settings:
             raise ValueError("the table is for another system or settings")
-        table.build(speeds)
+        if build:
+            table.build(speeds)
         return [table.analyze(e, n) or _indexed(index, analyze, system, e, n, settings)
                 for index, (e, n) in enumerate(zip(east, north))]
     if settings.model != "taut":

@@ -211,7 +211,7 @@ PIECE_AFTER = 100
 """Currents after which the replay takes the fast path (:class:`physics.SpeedTable`): a
 parameter set's table is started after this many of its currents, and each piece of it is
 built once this many currents more have fallen in it, then answers them.  Starting a table
-costs about 100 direct updates of variable_tension (its scan for the mode-count levels),
+costs about 50 direct updates (its scan for the mode-count levels),
 a piece 26 direct updates or more (several hundred where the full model's damping ratios
 jump and it is halved), so whatever a record does the replay spends at most about twice
 what the best choice would have.  The taut model's batches are vectorised and fast

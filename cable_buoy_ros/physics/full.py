@@ -529,11 +529,6 @@ def track_modes(previous_ids, previous_shapes, shapes) -> np.ndarray:
     frequency where it was first seen.
     """
     previous_ids = np.asarray(previous_ids, dtype=int)
-    if len(previous_shapes) == len(shapes):      # the usual case: a permutation
-        rows, columns = linear_sum_assignment(-modal_assurance(previous_shapes, shapes))
-        ids = np.empty(len(shapes), dtype=int)
-        ids[columns] = previous_ids[rows]
-        return ids
     matched = match_modes(previous_shapes, shapes)
     ids = np.zeros(len(shapes), dtype=int)
     paired = matched >= 0

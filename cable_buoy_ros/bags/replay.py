@@ -323,6 +323,8 @@ class Replayer:
             output_topics(config.node_name, config.namespace)) if topic in written}
         self._analysis_topics = [t for t in written if t != cdr.DIAGNOSTICS_TOPIC]
         self._diagnostics_topics = [t for t in written if t == cdr.DIAGNOSTICS_TOPIC]
+        # diagnostics nobody encodes need no key/values
+        self.monitor.status_values = publish and bool(self._diagnostics_topics)
         self._last_input_ns: int | None = None
         self._outbox: list[tuple[int, Any]] = []     # (timestamp, publication or input)
         self.outcomes: dict[str, int] = {}
@@ -345,11 +347,10 @@ class Replayer:
         after it) up to ``now_ns`` (excluded: this input comes first)."""
         period = round(self.monitor.diagnostic_period * _NS)
         last = self._last_input_ns
-        writes_ticks = self.publish and bool(self._diagnostics_topics)
         if self.config.ticks and last is not None and now_ns > last:
             tick = -(-last // period) * period
             while tick < now_ns:
-                self._carry_out(self.monitor.on_tick(tick, content=writes_ticks), tick)
+                self._carry_out(self.monitor.on_tick(tick), tick)
                 tick += period
         if last is None or now_ns > last:
             self._last_input_ns = now_ns

@@ -557,6 +557,10 @@ class Monitor:
         # status text, kept with the objects it was built from (see _configuration_values)
         self._configuration_text: tuple | None = None
         self._analysis_text: tuple | None = None
+        self.status_values = True
+        """False: the diagnostics published carry level and message but no key/values (a
+        CSV-only replay counts them and never encodes them; the message and level decide
+        when the next one is published, so they are still made)."""
         self.counts = {"analyses": 0, "analyses_failed": 0, "analyses_dropped": 0,
                        "deadband_skipped": 0, "currents_rejected": 0,
                        "parameters_rejected": 0, "parameter_updates": 0}
@@ -727,19 +731,9 @@ class Monitor:
             return self._reject_parameters(str(exc), "parameter set", now_ns)
         return self._apply_parameters(system, settings, options, "parameter set", now_ns)
 
-    def on_tick(self, now_ns: int, content: bool = True) -> Step:
-        """The periodic diagnostics (the node's timer, the replay's record clock).
-
-        ``content=False`` leaves the status's key/values out: a CSV-only replay counts the
-        publication (and must note its level and message, which decide the next change)
-        but never encodes it.
-        """
-        if content:
-            return Step(publications=(self._diagnostics(now_ns),))
-        level, message = self._published_headline = self._headline(now_ns)
-        return Step(publications=(DiagnosticsOutput(int(now_ns), self.status_name,
-                                                    self.mooring_id,
-                                                    Status(level, message, ())),))
+    def on_tick(self, now_ns: int) -> Step:
+        """The periodic diagnostics (the node's timer, the replay's record clock)."""
+        return Step(publications=(self._diagnostics(now_ns),))
 
     def compute(self, request: AnalysisRequest):
         """The Analysis of ``request``, or an :class:`AnalysisFailure` naming the reason.
@@ -784,12 +778,12 @@ class Monitor:
         update = Update(request.cause, "ok", request.stamp_ns, request.current,
                         analysis=result, system=request.system, settings=request.settings,
                         viv=viv)
-        logs = ()
+        logs, headline = (), self._headline(now_ns)
         if viv.event == "cleared":
             logs = (LogLine("info", "VIV warning cleared"),)
         elif viv.active and viv.triggers:
-            logs = (LogLine("warn", self._headline(now_ns)[1], "viv", viv.event == "raised"),)
-        return self._step(now_ns, update=update, logs=logs,
+            logs = (LogLine("warn", headline[1], "viv", viv.event == "raised"),)
+        return self._step(now_ns, update=update, logs=logs, headline=headline,
                           outputs=(AnalysisOutput(result, request.stamp_ns, self.frame_id),))
 
     def _track_modes(self, analysis) -> dict[str, tuple]:
@@ -884,19 +878,23 @@ class Monitor:
                                self._settings, self._generation, self._requests - 1)
 
     def _step(self, now_ns: int, *, outputs=(), logs=(), update=None, parameters=None,
-              request=None, mirror=None, republish=False) -> Step:
+              request=None, mirror=None, republish=False, headline=None) -> Step:
         """A step publishing ``outputs`` then, if its level or message changed, diagnostics
-        (after the requested analysis instead, if there is one: it decides the status)."""
+        (after the requested analysis instead, if there is one: it decides the status).
+        ``headline``: :meth:`_headline` at ``now_ns`` if the caller has it already."""
         if republish and self._analysis is not None:  # the geometry in its new frame
             outputs = (AnalysisOutput(self._analysis, self._analysis_stamp_ns, self.frame_id),)
         publications = tuple(outputs)
-        if request is None and self._headline(now_ns) != self._published_headline:
-            publications += (self._diagnostics(now_ns),)
+        if request is None:
+            headline = headline or self._headline(now_ns)
+            if headline != self._published_headline:
+                publications += (self._diagnostics(now_ns, headline),)
         return Step(publications, tuple(logs), mirror or {}, request, update, parameters)
 
-    def _diagnostics(self, now_ns: int) -> DiagnosticsOutput:
-        status = self.status(now_ns)
-        self._published_headline = (status.level, status.message)
+    def _diagnostics(self, now_ns: int, headline=None) -> DiagnosticsOutput:
+        level, message = self._published_headline = headline or self._headline(now_ns)
+        status = Status(level, message,
+                        tuple(self._values(int(now_ns))) if self.status_values else ())
         return DiagnosticsOutput(int(now_ns), self.status_name, self.mooring_id, status)
 
     # ------------------------------------------------------------------ status
@@ -935,9 +933,7 @@ class Monitor:
         viv = self._viv
         if viv.active:
             if viv.triggers:
-                described = self._analysis_values()[1]
-                detail = "; ".join(described.get(id(a)) or _describe_assessment(a)
-                                   for a in viv.triggers)
+                detail = "; ".join(map(_describe_assessment, viv.triggers))
             else:
                 detail = f"clearing ({viv.quiet_count}/{viv.clear_after} quiet analyses)"
             conditions.append((Level.WARN, f"VIV: {detail}"))
@@ -974,7 +970,7 @@ class Monitor:
         age = "none" if self._received_ns is None else f"{(now_ns - self._received_ns) / _NS:.3f}"
         add(("current age [s]", age))
         values.extend(self._configuration_values())
-        values.extend(self._analysis_values()[0])
+        values.extend(self._analysis_values())
         values.extend(getattr(self._analyze, "status_values", tuple)())
         add(("VIV warning", "active" if self._viv.active else "clear"))
         add(("VIV quiet analyses", f"{self._viv.quiet_count}/{self._viv.clear_after}"))
@@ -1005,17 +1001,16 @@ class Monitor:
             cached = self._configuration_text = (key, text)
         return cached[1]
 
-    def _analysis_values(self) -> tuple[tuple[tuple[str, str], ...], dict[int, str]]:
-        """Key/values of the last good analysis, and its shedding descriptions by id."""
+    def _analysis_values(self) -> tuple[tuple[str, str], ...]:
+        """Key/values of the last good analysis."""
         a = self._analysis
         cached = self._analysis_text
         if cached is not None and cached[0] is a:
-            return cached[1], cached[2]
+            return cached[1]
         if a is None:
-            text, described = (("analysis stamp [s]", "none"),), {}
+            text = (("analysis stamp [s]", "none"),)
         else:
             eq = a.equilibrium
-            described = {id(s): _describe_assessment(s) for s in a.shedding}
             text = (
                 ("analysis stamp [s]", f"{self._analysis_stamp_ns / _NS:.9f}"),
                 ("analysis current [m/s]", f"{_fmt(a.current_east)}, {_fmt(a.current_north)}"),
@@ -1030,6 +1025,7 @@ class Monitor:
                 ("in-plane [Hz]", _fmt_list(a.in_plane_hz)),
                 ("out-of-plane [Hz]", _fmt_list(a.out_of_plane_hz)),
                 ("closed form valid", "true" if a.closed_form.valid else "false"),
-            ) + tuple((f"VIV {s.source} {s.direction}", described[id(s)]) for s in a.shedding)
-        self._analysis_text = (a, text, described)
-        return text, described
+            ) + tuple((f"VIV {s.source} {s.direction}", _describe_assessment(s))
+                      for s in a.shedding)
+        self._analysis_text = (a, text)
+        return text

@@ -321,23 +321,27 @@ def closed_form_deviations(system: SystemParameters, equilibrium: Equilibrium):
             (tension - equilibrium.tension) / equilibrium.tension)
 
 
-def closed_form_comparison(system: SystemParameters, angle_deviation, tension_deviation,
+def closed_form_comparison(system: SystemParameters, deviations,
                            angle_tolerance: float = CLOSED_FORM_ANGLE_TOLERANCE,
                            tension_tolerance: float = CLOSED_FORM_TENSION_TOLERANCE
                            ) -> ClosedFormComparison:
-    """The verdict of :func:`compare_closed_form` from :func:`closed_form_deviations`."""
+    """The verdict of :func:`compare_closed_form` from :func:`closed_form_deviations`.
+
+    ``deviations`` holds the angle and the tension deviations along the second-to-last
+    axis, shape ``(..., 2, points)``: for one equilibrium (2-D) both maxima come from one
+    pass and the comparison holds floats (the node's fast path).
+    """
     weight_ratio = system.weight_ratio
     light_cable = abs(system.cable_weight_fraction) < 0.5
-    if angle_deviation.ndim == 1:           # one equilibrium: floats (the node's fast path)
-        angle_deviation = float(np.abs(angle_deviation).max())
-        tension_deviation = float(np.abs(tension_deviation).max())
-        return ClosedFormComparison(angle_deviation, tension_deviation, weight_ratio,
-                                    light_cable and angle_deviation <= angle_tolerance
-                                    and tension_deviation <= tension_tolerance)
-    angle_deviation = np.abs(angle_deviation).max(axis=-1)
-    tension_deviation = np.abs(tension_deviation).max(axis=-1)
-    valid = light_cable & (angle_deviation <= angle_tolerance) \
-        & (tension_deviation <= tension_tolerance)
+    largest = np.abs(deviations).max(axis=-1)
+    if largest.ndim == 1:
+        angle_deviation, tension_deviation = largest.tolist()
+        valid = (light_cable and angle_deviation <= angle_tolerance
+                 and tension_deviation <= tension_tolerance)
+    else:
+        angle_deviation, tension_deviation = largest[..., 0], largest[..., 1]
+        valid = light_cable & (angle_deviation <= angle_tolerance) \
+            & (tension_deviation <= tension_tolerance)
     return ClosedFormComparison(angle_deviation, tension_deviation, weight_ratio, valid)
 
 
@@ -353,5 +357,5 @@ def compare_closed_form(system: SystemParameters, equilibrium: Equilibrium,
     a buoyant cable of the same share perturbs the straight cable as little),
     and both deviations are within the tolerances (the paper's 2 % and 0.4 %).
     """
-    return closed_form_comparison(system, *closed_form_deviations(system, equilibrium),
-                                  angle_tolerance, tension_tolerance)
+    return closed_form_comparison(system, np.stack(closed_form_deviations(system, equilibrium),
+                                                   axis=-2), angle_tolerance, tension_tolerance)

@@ -146,9 +146,11 @@ class _Layout:
             self.slices[name] = slice(start, start + size)
             start += size
         self.columns = start
-        # the scalars, side by side in the order _evaluate takes them
+        # the scalars, and the two deviations, side by side as _evaluate takes them
         self.scalars = slice(self.slices["buoy_drag"].start,
                              self.slices["normal_speed"].stop)
+        self.deviations = slice(self.slices["angle_deviation"].start,
+                                self.slices["tension_deviation"].stop)
         self.arc_length = None     # the equilibrium grid, set by _fit
         # floors of the tolerance (see the module docstring); 0 = relative to the column
         self.floor = np.zeros(start)
@@ -512,8 +514,7 @@ def _evaluate(system, settings, piece, current_east, current_north, speed):
     if piece.has_nan:
         values[piece.nan_columns] = np.nan
     values.flags.writeable = False           # and so are the views the analysis holds
-    closed_form = closed_form_comparison(system, values[at["angle_deviation"]],
-                                         values[at["tension_deviation"]])
+    closed_form = closed_form_comparison(system, values[piece.layout.deviations].reshape(2, -1))
     if (abs(closed_form.angle_deviation - CLOSED_FORM_ANGLE_TOLERANCE) <= DECISION_MARGIN
             or abs(closed_form.tension_deviation - CLOSED_FORM_TENSION_TOLERANCE)
             <= DECISION_MARGIN):

@@ -311,51 +311,50 @@ def _plain_spectra(in_plane: ModeFrequencies, out_of_plane: ModeFrequencies) -> 
     return spectra
 
 
-def _band_ends(hz, excitation, reach):
-    """Indices (first, last) of the modes in the band and ``above``, the first mode at or
-    above the excitation, in increasing ``hz``.  ``|f - f_e| <= reach`` holds on one run
-    of indices (rounded subtraction is monotone): bisection on the edges puts each end
-    within a step of it, and that very test settles it."""
-    above = bisect.bisect_left(hz, excitation)
-    size = len(hz)
-    first = min(bisect.bisect_left(hz, excitation - reach), above)
-    while first > 0 and abs(hz[first - 1] - excitation) <= reach:
-        first -= 1
-    while first < above and abs(hz[first] - excitation) > reach:
-        first += 1
-    last = max(bisect.bisect_right(hz, excitation + reach), above) - 1
-    while last + 1 < size and abs(hz[last + 1] - excitation) <= reach:
-        last += 1
-    while last >= above and abs(hz[last] - excitation) > reach:
-        last -= 1
-    return first, last, above
-
-
 def _screen_one(sources, band, in_plane: ModeFrequencies, out_of_plane: ModeFrequencies):
     """:func:`screen_vortex_shedding` of one current, by bisection in each spectrum, and its
     decision margin (see :func:`screen_with_margin`): a few microseconds whatever the
     number of modes, with the floating-point tests of :func:`_screen` (a test compares
-    the two)."""
+    the two).
+
+    ``|f - f_e| <= reach`` holds on one run of indices (rounded subtraction is
+    monotone): bisection on the band edges puts each end within a step of it, and that
+    very test settles it.  Written out in one loop: this is a third of the node's update.
+    """
     spectra = _plain_spectra(in_plane, out_of_plane)
     assessments = []
     margin = math.inf
     for item in sources:
+        source, diameter = item.source, item.diameter
         shedding_hz, flow = float(item.shedding_hz), float(item.flow_speed)
         for direction, family, multiple in DIRECTIONS:
             modes, hz = spectra[family]
+            size = len(hz)
             excitation = multiple * shedding_hz
             reach = band * excitation
-            first, last, above = _band_ends(hz, excitation, reach)
-            count = modes[last] - modes[first] + 1 if last >= first and excitation > 0.0 else 0
-            size = len(hz)
+            # first, last: the modes in the band; above: the first at or above the excitation
+            above = bisect.bisect_left(hz, excitation)
+            first = min(bisect.bisect_left(hz, excitation - reach), above)
+            while first > 0 and abs(hz[first - 1] - excitation) <= reach:
+                first -= 1
+            while first < above and abs(hz[first] - excitation) > reach:
+                first += 1
+            last = max(bisect.bisect_right(hz, excitation + reach), above) - 1
+            while last + 1 < size and abs(hz[last + 1] - excitation) <= reach:
+                last += 1
+            while last >= above and abs(hz[last] - excitation) > reach:
+                last -= 1
             if above == 0:
                 nearest = 0
-            elif above == size or abs(hz[above - 1] - excitation) <= abs(hz[above] - excitation):
-                nearest = above - 1                       # ties go to the lower mode
+            elif above == size:
+                nearest = above - 1
             else:
-                nearest = above
-            nearest_hz = hz[nearest]
+                below_gap, above_gap = abs(hz[above - 1] - excitation), abs(hz[above] - excitation)
+                nearest = above - 1 if below_gap <= above_gap else above  # ties: the lower
+            count = 0
             if excitation > 0.0:
+                if last >= first:
+                    count = modes[last] - modes[first] + 1
                 # the modes either side of each band edge, and the tie of the nearest two
                 closest = math.inf
                 for index in (first - 1, first, last, last + 1):
@@ -364,19 +363,20 @@ def _screen_one(sources, band, in_plane: ModeFrequencies, out_of_plane: ModeFreq
                         if gap < closest:
                             closest = gap
                 if 0 < above < size:
-                    gap = abs(abs(hz[above] - excitation) - abs(hz[above - 1] - excitation))
+                    gap = abs(above_gap - below_gap)
                     if gap < closest:
                         closest = gap
                 closest /= excitation
                 if closest < margin:
                     margin = closest
+            nearest_hz = hz[nearest]
             assessments.append(frozen_instance(SheddingAssessment, {
-                "source": item.source, "direction": direction, "mode_family": family,
+                "source": source, "direction": direction, "mode_family": family,
                 "shedding_hz": shedding_hz, "excitation_hz": excitation, "flow_speed": flow,
                 "band_modes": tuple(range(modes[first], modes[first] + count)) if count else (),
                 "nearest_mode": modes[nearest], "nearest_hz": nearest_hz,
                 "frequency_ratio": excitation / nearest_hz,
-                "reduced_velocity": flow / (nearest_hz * item.diameter),
+                "reduced_velocity": flow / (nearest_hz * diameter),
                 "classification": CLASSIFICATIONS[min(count, 2)]}))
     return tuple(assessments), margin
 

@@ -5,7 +5,10 @@ the speed table over 0-2.5 m/s (pieces built, memory held), then the median
 time of one update by ``analyze`` (direct) and by ``SpeedTable.analyze`` (fast)
 over the same 400 random currents with speeds in each band around 0.5, 1 and
 2 m/s, the ratio, how often the fast path declined (computed directly), and the
-worst relative difference of the published frequencies.  MoorPy's static
+worst relative difference of the published frequencies.  These alternate a fast and a
+direct update, so each fast one starts with caches the direct one has filled; the column
+``in a row`` times the certified fast updates one after the other, as the node's
+subscription takes a stream of currents (the figure for the node's 50 us goal).  MoorPy's static
 equilibrium with current on the same system (the helper of bench_full.py) is
 timed in the same run.  BLAS on one thread; the machine is shared, so read the
 medians as such and compare ratios within a run.
@@ -70,8 +73,8 @@ def main():
         print(f"\n{model}: table 0-{args.top:g} m/s built in {seconds + build:.1f} s "
               f"({len(table.breakpoints)} count changes to 10 m/s), "
               f"{table.nbytes / 1e6:.2f} MB, {table.uncertified_width:.4f} m/s left direct")
-        print("  V [m/s]   direct [ms]   fast [us]   ratio   declined   worst rel. diff  "
-              "MoorPy/fast")
+        print("  V [m/s]   direct [ms]   fast [us]   in a row [us]   ratio   declined   "
+              "worst rel. diff  MoorPy/fast")
         for speed, low, high in BANDS:
             speeds = rng.uniform(low, high, args.currents)
             headings = rng.uniform(-math.pi, math.pi, args.currents)
@@ -91,11 +94,17 @@ def main():
                     for a, b in ((fast.in_plane_hz, direct.in_plane_hz),
                                  (fast.out_of_plane_hz, direct.out_of_plane_hz)):
                         worst = max(worst, float(np.max(np.abs(a - b) / b)))
+            certified = [c for c in currents if table.analyze(*c) is not None]
+            in_a_row = []
+            for east, north in certified * 5:
+                start = time.perf_counter()
+                table.analyze(east, north)
+                in_a_row.append(time.perf_counter() - start)
             direct_median, fast_median = np.median(direct_times), np.median(fast_times)
             versus = (f"{moorpy[speed] / fast_median:9.0f}x" if speed in moorpy else "      -")
             print(f"  {speed:7.1f}   {direct_median * 1e3:11.2f}   {fast_median * 1e6:9.1f}   "
-                  f"{direct_median / fast_median:5.0f}x   {declined:4d}/{args.currents}   "
-                  f"{worst:15.1e}  {versus}")
+                  f"{np.median(in_a_row) * 1e6:13.1f}   {direct_median / fast_median:5.0f}x   "
+                  f"{declined:4d}/{args.currents}   {worst:15.1e}  {versus}")
 
 
 if __name__ == "__main__":

@@ -487,8 +487,8 @@ def test_blas_threads_change_the_numbers_only_within_rounding(bags, replayed, tm
 
 
 def test_replay_builds_a_fast_path_piece_only_where_currents_keep_falling():
-    from cable_buoy_ros.bags.replay import PIECE_AFTER, BatchedAnalyze
-    from cable_buoy_ros.physics import AnalysisSettings, SystemParameters, analyze
+    from cable_buoy_ros.bags.replay import BatchedAnalyze
+    from cable_buoy_ros.physics import PIECE_AFTER, AnalysisSettings, SystemParameters, analyze
     system, settings = SystemParameters(), AnalysisSettings(model="variable_tension")
     batched = BatchedAnalyze()
     rng = np.random.default_rng(3)

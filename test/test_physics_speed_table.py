@@ -172,6 +172,46 @@ def test_a_table_answers_the_same_however_it_was_built():
     assert SpeedTable(TABLE1, settings).analyze(1.0, 0.0) is None
 
 
+def test_analyze_batch_takes_the_fast_path_where_it_pays(monkeypatch):
+    """PIECE_AFTER currents in one piece build it and it answers them; two elsewhere, and a
+    batch of fewer than PIECE_AFTER currents in all, are analysed directly."""
+    from cable_buoy_ros.physics import PIECE_AFTER, TableOnDemand, analyze_batch
+    from cable_buoy_ros.physics import analysis
+    settings = AnalysisSettings(model="variable_tension")
+    direct_calls = []
+    direct = analysis.analyze
+
+    def counted(*args):
+        direct_calls.append(args[1:3])
+        return direct(*args)
+
+    monkeypatch.setattr(analysis, "analyze", counted)
+    rng = np.random.default_rng(13)
+    busy = rng.uniform(0.55, 0.7, PIECE_AFTER + 30).tolist()
+    east = busy + [1.6, 1.61]
+    results = analyze_batch(TABLE1, east, [0.02] * len(east), settings)
+    monkeypatch.setattr(analysis, "analyze", direct)
+    # the piece is built when its PIECE_AFTER-th current is counted: the batch's currents
+    # are all counted before any is answered, so the fast path answers all the busy ones
+    # it certifies, and the rare two go direct
+    assert (1.6, 0.02) in direct_calls and (1.61, 0.02) in direct_calls
+    assert len(direct_calls) <= 2 + (PIECE_AFTER + 30) // 10
+    for e, result in zip(east, results):
+        reference = direct(TABLE1, e, 0.02, settings)
+        assert _relative(result.in_plane_hz, reference.in_plane_hz) <= 1e-9
+        assert [a.classification for a in result.shedding] == \
+            [a.classification for a in reference.shedding]
+    # the rule itself, fed across batches: the table starts with the PIECE_AFTER-th
+    # current, a piece is built once PIECE_AFTER of those counted since fall in it
+    demand = TableOnDemand(TABLE1, settings)
+    assert demand.demand([0.6] * (PIECE_AFTER - 1)) is None
+    table = demand.demand([0.6])
+    assert table is not None and table.built_count == 0
+    assert demand.demand([0.6] * (PIECE_AFTER - 2) + [1.6]).built_count == 0
+    assert demand.demand([0.6]).built_count == 1 and table.is_built(table.base_index(0.6))
+    assert TableOnDemand(TABLE1, AnalysisSettings(model="taut")).demand([0.6] * 500) is None
+
+
 def test_screen_of_one_current_equals_the_array_screen():
     """screen_vortex_shedding takes one current by bisection and many with arrays: the same
     floating-point tests, so the same results, also at exact band edges and ties."""

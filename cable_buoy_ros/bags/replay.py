@@ -81,7 +81,7 @@ from cable_buoy_ros.monitor.threads import DEFAULT_BLAS_THREADS, limit_blas_thre
 from cable_buoy_ros.physics import InfeasibleSystemError, ParameterError
 
 __all__ = ["ReplayConfig", "ReplayResult", "Replayer", "BatchedAnalyze", "replay_bag",
-           "config_from_params_file", "output_topics", "OUTPUT_NAMES", "PIECE_AFTER", "CURRENT_TYPE",
+           "config_from_params_file", "output_topics", "OUTPUT_NAMES", "CURRENT_TYPE",
            "PARAMS_TYPE", "CSV_COLUMNS_BASE", "CHUNK_MESSAGES"]
 
 CURRENT_TYPE = "geometry_msgs/msg/TwistStamped"
@@ -207,24 +207,13 @@ class ReplayResult:
         return self.messages_read / self.seconds if self.seconds > 0 else float("nan")
 
 
-PIECE_AFTER = 100
-"""Currents after which the replay takes the fast path (:class:`physics.SpeedTable`): a
-parameter set's table is started after this many of its currents, and each piece of it is
-built once this many currents more have fallen in it, then answers them.  Starting a table
-costs about 50 direct updates (its scan for the mode-count levels),
-a piece 26 direct updates or more (several hundred where the full model's damping ratios
-jump and it is halved), so whatever a record does the replay spends at most about twice
-what the best choice would have.  The taut model's batches are vectorised and fast
-already."""
-
-
 class BatchedAnalyze:
     """:func:`physics.analyze` answered from a batch computed ahead.
 
     :meth:`prepare` runs :func:`physics.analyze_batch` (one vectorised solve for
-    taut; for the other models through the fast path, :class:`physics.SpeedTable`, where
-    its pieces are built, see :data:`PIECE_AFTER`) for the currents the monitor is about to
-    see; a call with the same
+    taut; for the other models through the fast path where its pieces are built, by the
+    parameter set's :class:`physics.TableOnDemand`, kept across batches) for the currents
+    the monitor is about to see; a call with the same
     system and settings and one of those currents returns that analysis,
     anything else (a re-analysis after a parameter update, a batch that
     failed because one current was infeasible) is computed on the spot by
@@ -235,49 +224,28 @@ class BatchedAnalyze:
     def __init__(self) -> None:
         self._for: tuple | None = None
         self._ready: dict[tuple[float, float], Any] = {}
-        self._table: physics.SpeedTable | None = None
-        self._seen = 0           # currents prepared for the present system and settings
-        self._met: dict[int, int] = {}       # of those, per base piece of the table
+        self._demand: physics.TableOnDemand | None = None
 
     def prepare(self, system, settings, currents: list[tuple[float, float]]) -> None:
         if self._for is None or system != self._for[0] or settings != self._for[1]:
-            self._table, self._seen = None, 0       # one table at a time: bounded memory
+            # one table at a time: bounded memory
+            self._demand = physics.TableOnDemand(system, settings)
         self._for = (system, settings)
         self._ready = {}
         if not currents:
             return
-        self._seen += len(currents)
-        if (self._table is None and settings.model != "taut"
-                and self._seen >= PIECE_AFTER):
-            try:
-                self._table, self._met = physics.SpeedTable(system, settings), {}
-            except InfeasibleSystemError:
-                pass
-        if self._table is not None:
-            self._build_met_pieces(currents)
         east, north = zip(*currents)
         try:
-            analyses = physics.analyze_batch(system, east, north, settings, self._table,
-                                             build=False)
+            analyses = physics.analyze_batch(system, east, north, settings, self._demand)
         except (InfeasibleSystemError, ParameterError):
             return  # one by one below, so each current gets its own outcome
         self._ready = {(a.current_east, a.current_north): a for a in analyses}
 
     @property
     def table(self) -> physics.SpeedTable | None:
-        """The fast path of the parameter set in use (None before its PIECE_AFTER currents,
-        and for taut)."""
-        return self._table
-
-    def _build_met_pieces(self, currents) -> None:
-        """Count the currents per piece; build the pieces that reached PIECE_AFTER."""
-        table, met = self._table, self._met
-        for east, north in currents:
-            index = table.base_index(math.hypot(east, north))
-            if index is not None and not table.is_built(index):
-                met[index] = met.get(index, 0) + 1
-                if met[index] >= PIECE_AFTER:
-                    table.build_piece(index)
+        """The fast path of the parameter set in use (None before its
+        :data:`physics.PIECE_AFTER` currents, and for taut)."""
+        return self._demand.table if self._demand is not None else None
 
     def __call__(self, system, east: float, north: float, settings):
         if self._for is not None and system is self._for[0] and settings is self._for[1]:

@@ -19,7 +19,7 @@ from .parameters import (MODELS, PARAMETER_SPECS, TABLE1_BUOY_VOLUME, AnalysisSe
                          BuoyParameters, CableParameters, InfeasibleSystemError,
                          ParameterError, ParameterSpec, SystemParameters,
                          settings_from_mapping, system_from_mapping, to_mapping)
-from .speed_table import SpeedTable
+from .speed_table import PIECE_AFTER, SpeedTable, TableOnDemand
 from .variable_tension import default_basis_size, variable_tension_eigenvalues
 from .viv import (CLASSIFICATIONS, DIRECTIONS, ModeFrequencies, SheddingAssessment,
                   SheddingSource, required_frequency, screen_vortex_shedding, screen_windows,
@@ -37,7 +37,8 @@ __all__ = [
     "MODELS", "PARAMETER_SPECS", "TABLE1_BUOY_VOLUME", "AnalysisSettings", "BuoyParameters",
     "CableParameters", "InfeasibleSystemError", "ParameterError", "ParameterSpec",
     "SystemParameters", "settings_from_mapping", "system_from_mapping", "to_mapping",
-    "SpeedTable", "default_basis_size", "variable_tension_eigenvalues",
+    "PIECE_AFTER", "SpeedTable", "TableOnDemand", "default_basis_size",
+    "variable_tension_eigenvalues",
     "CLASSIFICATIONS", "DIRECTIONS", "ModeFrequencies", "SheddingAssessment", "SheddingSource",
     "required_frequency", "screen_vortex_shedding", "screen_windows", "shedding_excitations",
 ]

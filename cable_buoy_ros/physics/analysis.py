@@ -256,8 +256,11 @@ def analyze_batch(system: SystemParameters, current_east, current_north,
     For the taut model the currents go in blocks of :data:`BATCH_BLOCK`,
     each through one vectorised equilibrium, one in-plane root solve and
     one screen (the out-of-plane roots are the system's, shared by all);
-    variable_tension and full analyse them one by one.  The arrays of each result
-    are views into its block's arrays.
+    the arrays of each result are views into its block's arrays.
+    variable_tension and full take the fast path where it pays
+    (:class:`.speed_table.TableOnDemand`: a piece of the speed table is built once
+    :data:`.speed_table.PIECE_AFTER` currents fall in it) and analyse the others
+    one by one.
 
     Parameters
     ----------
@@ -265,12 +268,13 @@ def analyze_batch(system: SystemParameters, current_east, current_north,
     current_east, current_north : array_like
         1-D, one length: the currents, ENU [m/s].
     settings : AnalysisSettings
-    table : speed_table.SpeedTable, optional
-        The fast path for this system and settings: its pieces for these
-        speeds are built (if not yet) and answer every current they certify;
-        the others are analysed directly.
+    table : speed_table.TableOnDemand or speed_table.SpeedTable, optional
+        The fast path for this system and settings, kept by the caller: a TableOnDemand
+        fed across batches (the replay's), or a SpeedTable whose pieces for these speeds
+        are built (if not yet) and answer every current they certify.  The others are
+        analysed directly.  Default: a TableOnDemand for these currents alone.
     build : bool
-        False: only the pieces of ``table`` already built answer (the caller
+        With a SpeedTable, False: only its pieces already built answer (the caller
         decides which are worth building).
 
     Raises
@@ -285,9 +289,14 @@ def analyze_batch(system: SystemParameters, current_east, current_north,
     speeds = [math.hypot(e, n) for e, n in zip(east, north)]   # as check_current
     _check_components(east, north, speeds)
     system.check_feasible()             # not a matter of any one current
+    from .speed_table import TableOnDemand    # it builds on this module
+    if table is None:
+        table = TableOnDemand(system, settings)
+    if table.system != system or table.settings != settings:
+        raise ValueError("the table is for another system or settings")
+    if isinstance(table, TableOnDemand):
+        table, build = table.demand(speeds), False
     if table is not None:
-        if table.system != system or table.settings != settings:
-            raise ValueError("the table is for another system or settings")
         if build:
             table.build(speeds)
         return [table.analyze(e, n) or _indexed(index, analyze, system, e, n, settings)

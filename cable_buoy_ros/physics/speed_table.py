@@ -22,10 +22,12 @@ Certification, per piece, when it is built:
   divided differences round to 2e-10 in slow currents), and
   1e-6 of the column's largest magnitude on the piece otherwise (a drag or a
   damping ratio that passes through zero);
-* plus the direct computation's own rounding, measured on the piece (the
-  largest difference between its results at each check point and 1e-12 away,
-  times 10; 1e-12 or below for every column of every model).  No interpolant
-  can follow the direct computation closer than it follows itself;
+* plus, where the check points need it, the direct computation's own rounding,
+  measured on the piece (the largest difference between its results at each
+  check point and 1e-12 away, times 10; 1e-12 or below for every column of
+  every model).  No interpolant can follow the direct computation closer than
+  it follows itself.  A piece that meets the tolerance without it is not
+  probed; one that misses it by a thousand times fails unprobed;
 * a piece that fails is halved, down to ``MIN_WIDTH``; below that it is left
   to the direct computation.
 
@@ -64,8 +66,8 @@ from .parameters import AnalysisSettings, InfeasibleSystemError, SystemParameter
 from .viv import (DIRECTIONS, ModeFrequencies, SheddingSource, frozen_instance,
                   required_frequency, screen_with_margin, shedding_excitations)
 
-__all__ = ["SpeedTable", "NODES", "BASE_WIDTH", "MIN_WIDTH", "TOLERANCE", "BUILD_TOLERANCE",
-           "DECISION_MARGIN"]
+__all__ = ["SpeedTable", "TableOnDemand", "PIECE_AFTER", "NODES", "BASE_WIDTH", "MIN_WIDTH",
+           "TOLERANCE", "BUILD_TOLERANCE", "DECISION_MARGIN"]
 
 NODES = 16
 """Chebyshev points per piece (degree 15)."""
@@ -92,8 +94,19 @@ DECISION_MARGIN = 1e-8
 """Relative distance from a band edge (or tie) below which the fast path declines to decide
 (raised to ten times a piece's measured rounding where that is larger)."""
 
+PIECE_AFTER = 100
+"""Currents after which :class:`TableOnDemand` takes the fast path: the table is started
+after this many currents of its parameter set, and each piece of it is built once this
+many currents more have fallen in it, then answers them.  Starting a table costs about 50
+direct updates (its scan for the mode-count levels), a piece 26 direct updates or more
+(several hundred where the full model's damping ratios jump and it is halved), so whatever
+the currents do, at most about twice what the best choice would have is spent (the
+ski-rental rule)."""
+
 _ROUNDING_STEP = 1e-12       # relative speed step of the rounding probe
 _ROUNDING_SAFETY = 10.0
+_FAR_MISS = 1e3              # a check error this many times the tolerance: no rounding is that
+                             # large (measured: 1e-12 or below), so the piece fails unprobed
 _SCAN_STEP = 0.01            # m/s, the scan for changes of the solved mode count
 _WINDOW_MARGIN = 1e-3        # relative widening of the excitation levels' range on a piece
 _WINDOW_NEIGHBOURS = 2       # modes either side of a level taken into a window
@@ -271,6 +284,50 @@ class SpeedTable:
         pieces = self._built[index]
         piece = pieces[max(bisect.bisect_right(self._piece_lowers[index], speed) - 1, 0)]
         return piece if isinstance(piece, _Piece) else None
+
+
+class TableOnDemand:
+    """A :class:`SpeedTable` started and filled as the currents asked of it pay for it.
+
+    Feed it the speeds about to be analysed (:meth:`demand`); it counts them and builds
+    what :data:`PIECE_AFTER` makes due, so one rule serves every caller with many currents
+    (:func:`.analysis.analyze_batch`, the bag replay).  The taut model never takes a table:
+    its batches are vectorised already.
+
+    Parameters
+    ----------
+    system : SystemParameters
+    settings : AnalysisSettings
+    """
+
+    def __init__(self, system: SystemParameters, settings: AnalysisSettings) -> None:
+        self.system, self.settings = system, settings
+        self.table: SpeedTable | None = None
+        """The table (None before :data:`PIECE_AFTER` currents, and for taut)."""
+        self._seen = 0
+        self._met: dict[int, int] = {}      # currents per base piece not yet built
+
+    def demand(self, speeds) -> SpeedTable | None:
+        """Count ``speeds`` [m/s]; start the table and build the pieces now due.
+
+        Returns the table whose built pieces are to answer these speeds, or None.
+        Raises InfeasibleSystemError, as SpeedTable, when it starts the table of a system
+        with no taut equilibrium.
+        """
+        speeds = list(speeds)
+        self._seen += len(speeds)
+        if (self.table is None and self.settings.model != "taut"
+                and self._seen >= PIECE_AFTER):
+            self.table = SpeedTable(self.system, self.settings)
+        table, met = self.table, self._met
+        if table is not None:
+            for speed in speeds:
+                index = table.base_index(speed)
+                if index is not None and not table.is_built(index):
+                    met[index] = met.get(index, 0) + 1
+                    if met[index] >= PIECE_AFTER:
+                        table.build_piece(index)
+        return table
 
 
 # ------------------------------------------------------------------- the domain
@@ -458,23 +515,29 @@ def _aligned(samples):
 
 
 def _fit(system, settings, low, high) -> _Piece | None:
-    """The certified piece on [low, high], or None if it misses the tolerance."""
+    """The certified piece on [low, high], or None if it misses the tolerance.
+
+    The direct computation's rounding is measured (at the probes) only when the check
+    points miss BUILD_TOLERANCE without it, and a piece whose check points miss by far
+    more than any rounding fails without it, and one whose damping ratios jump between its
+    nodes fails on them alone: most pieces pass or fail on 21 direct updates or fewer
+    instead of 26.
+    """
     node_speeds = _speeds(low, high, _NODE_X).tolist()
     check_speeds = _speeds(low, high, CHECK_POINTS).tolist()
     middle = 0.5 * (low + high)
-    # each check point again a rounding step away: how far the direct computation
-    # differs from itself there
-    probe_speeds = [speed * (1.0 + _ROUNDING_STEP) + _ROUNDING_STEP for speed in check_speeds]
-    all_speeds = node_speeds + check_speeds + probe_speeds
     count = 0 if settings.model == "taut" else _solved_count(system, settings, middle)
     needed = max(_needed_modes(system, settings, speed) for speed in (low, middle, high))
     needed = max(needed, settings.mode_count)
     try:
-        samples = [_sample(system, settings, speed, count, needed) for speed in all_speeds]
+        samples = [_sample(system, settings, speed, count, needed) for speed in node_speeds]
+        if _damping_jumps(samples):
+            return None
+        samples += [_sample(system, settings, speed, count, needed) for speed in check_speeds]
     except InfeasibleSystemError:
         return None
     samples = _aligned(samples)
-    windows = _windows(settings, samples[:NODES + len(CHECK_POINTS)])
+    windows = _windows(settings, samples)
     published = settings.mode_count
     shapes = samples[0].shapes
     layout = _Layout(len(samples[0].equilibrium.arc_length), published, windows,
@@ -486,15 +549,25 @@ def _fit(system, settings, low, high) -> _Piece | None:
     if np.any(nan & ~nan_columns):        # a damping ratio that comes and goes
         return None
     rows[:, nan_columns] = 0.0
-    nodes, checks = rows[:NODES], rows[NODES:NODES + len(CHECK_POINTS)]
-    probes = rows[NODES + len(CHECK_POINTS):]
+    nodes, checks = rows[:NODES], rows[NODES:]
     coefficients = _FIT @ nodes
     scale = np.maximum(np.abs(rows).max(axis=0) * 1e-6, layout.floor)
-    rounding = _ROUNDING_SAFETY * np.abs(probes - checks).max(axis=0)
     error = np.abs(_chebyshev(CHECK_POINTS) @ coefficients - checks)
-    allowed = BUILD_TOLERANCE * np.maximum(np.abs(checks), scale) + rounding
+    allowed = BUILD_TOLERANCE * np.maximum(np.abs(checks), scale)
+    rounding = np.zeros(layout.columns)
     if np.any(error > allowed):
-        return None
+        if np.any(error > _FAR_MISS * allowed):
+            return None
+        # each check point again a rounding step away: how far the direct computation
+        # differs from itself there
+        probes = [_sample(system, settings, speed * (1.0 + _ROUNDING_STEP) + _ROUNDING_STEP,
+                          count, needed) for speed in check_speeds]
+        probes = np.array([_row(layout, sample, windows, published)
+                           for sample in _aligned(samples[:1] + probes)[1:]])
+        probes[:, nan_columns] = 0.0
+        rounding = _ROUNDING_SAFETY * np.abs(probes - checks).max(axis=0)
+        if np.any(error > allowed + rounding):
+            return None
     windows_hz = np.concatenate([rows[:, layout.slices["in_plane_window"]],
                                  rows[:, layout.slices["out_of_plane_window"]]], axis=1)
     window_rounding = np.concatenate([rounding[layout.slices["in_plane_window"]],
@@ -503,6 +576,23 @@ def _fit(system, settings, low, high) -> _Piece | None:
     margin = max(DECISION_MARGIN, 10.0 * float(relative.max(initial=0.0)))
     coefficients.flags.writeable = False
     return _Piece(low, high, coefficients, nan_columns, windows, margin, layout)
+
+
+def _damping_jumps(samples) -> bool:
+    """Whether a published damping ratio is NaN at some samples and not at others, or
+    crosses critical damping between them: below 1 at some, 1 or above at others.  Its
+    definition changes there (:func:`.full.full_modes`: from a complex pair's to a real
+    root's, with the undamped frequency) and so it jumps: no interpolant can follow."""
+    for family in (0, 1):
+        ratios = np.array([sample.damping[family] for sample in samples])
+        missing = np.isnan(ratios)
+        if np.any(missing.any(axis=0) & ~missing.all(axis=0)):
+            return True
+        with np.errstate(invalid="ignore"):
+            over = ratios >= 1.0
+        if np.any(over.any(axis=0) & ~over.all(axis=0)):
+            return True
+    return False
 
 
 # ------------------------------------------------------------------ answering

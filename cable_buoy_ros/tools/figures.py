@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cable_buoy_ros.physics import (AnalysisSettings, SystemParameters, analyze,
+from cable_buoy_ros.physics import (AnalysisSettings, SystemParameters, analyze_batch,
                                     closed_form_equilibrium, in_plane_eigenvalues,
                                     modal_parameters, out_of_plane_eigenvalues,
                                     solve_equilibrium, sweep_currents, system_from_mapping)
@@ -153,7 +153,8 @@ def figure_moordyn(pyplot, reference=MOORDYN_REFERENCE, mode_count: int = 3):
         system = system_from_mapping({"buoy.mass": mass, "buoy.volume": volume}, base)
         for model, style in MODEL_STYLES.items():
             settings = AnalysisSettings(model=model, mode_count=mode_count)
-            analyses = [analyze(system, float(v), 0.0, settings) for v in speeds]
+            # the fast path where it pays (analyze_batch decides: 23 speeds do not)
+            analyses = analyze_batch(system, speeds, np.zeros_like(speeds), settings)
             for axis, family in zip(row, ("in_plane_hz", "out_of_plane_hz")):
                 hz = np.array([getattr(a, family) for a in analyses])
                 for k in range(mode_count):

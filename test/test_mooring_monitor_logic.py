@@ -109,6 +109,26 @@ def test_deadband_is_measured_from_the_last_analysed_current():
     assert monitor.analysis_stamp_ns == 4 * S
 
 
+def test_currents_to_analyse_are_those_the_monitor_then_analyses():
+    """The replay computes ahead only what currents_to_analyse names: exactly the currents
+    on_current then requests, invalid ones and deadband repeats left out."""
+    monitor = Monitor(options={"current.deadband": 0.01}, parameters={"modes.model": "taut"})
+    update_current(monitor, 0.5, 0.0, 1 * S)
+    rng = np.random.default_rng(4)
+    currents = [(float(0.5 + step), 0.0) for step in np.cumsum(rng.uniform(-0.008, 0.012, 60))]
+    currents[5], currents[17] = (math.nan, 0.0), (11.0, 0.0)      # rejected, no new reference
+    currents[30] = currents[29]                                   # a repeat
+    expected = monitor.currents_to_analyse(currents)
+    analysed = []
+    for k, (east, north) in enumerate(currents):
+        step = monitor.on_current(east, north, 0, (2 + k) * S)
+        if step.request is not None:
+            analysed.append(step.request.current)
+        monitor.settle(step, (2 + k) * S)
+    assert analysed == expected
+    assert 10 < len(expected) < 55            # the deadband took some, not all
+
+
 def test_deadband_skip_refreshes_staleness_but_not_outputs():
     monitor = Monitor(options={"current.deadband": 0.01, "stale_timeout": 1.0})
     update_current(monitor, 0.5, 0.0, 1 * S)

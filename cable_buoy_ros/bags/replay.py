@@ -343,15 +343,10 @@ class Replayer:
         self._outbox.append((timestamp_ns, (topic, data)))
 
     def prepare(self, currents: list[tuple[float, float]]) -> None:
-        """Compute ahead the analyses of the currents about to arrive (valid ones only)."""
-        valid = []
-        for east, north in currents:
-            try:
-                physics.check_current(east, north)
-            except ParameterError:
-                continue  # rejected by the monitor when it arrives
-            valid.append((float(east), float(north)))
-        self.analyze.prepare(self.monitor.system, self.monitor.settings, valid)
+        """Compute ahead the analyses of the currents about to arrive that the monitor will
+        ask for (:meth:`Monitor.currents_to_analyse`)."""
+        self.analyze.prepare(self.monitor.system, self.monitor.settings,
+                             self.monitor.currents_to_analyse(currents))
 
     def on_current(self, east: float, north: float, stamp_ns: int, now_ns: int) -> None:
         """A current (TwistStamped values) received at node time ``now_ns`` (the bag timestamp)."""

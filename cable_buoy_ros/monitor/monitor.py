@@ -557,6 +557,7 @@ class Monitor:
         # status text, kept with the objects it was built from (see _configuration_values)
         self._configuration_text: tuple | None = None
         self._analysis_text: tuple | None = None
+        self._trigger_description: tuple | None = None
         self.status_values = True
         """False: the diagnostics published carry level and message but no key/values (a
         CSV-only replay counts them and never encodes them; the message and level decide
@@ -694,13 +695,31 @@ class Monitor:
         e, n = float(east), float(north)
         self._current_error = None
         self._received_ns = int(now_ns)
-        if self._current is not None and \
-                math.hypot(e - self._current[0], n - self._current[1]) <= self.deadband:
+        if self._within_deadband(e, n, self._current):
             self.counts["deadband_skipped"] += 1
             return self._step(now_ns)
         self._current = (e, n)
         self._current_stamp_ns = stamp_ns
         return self._step(now_ns, request=self._request("current"))
+
+    def _within_deadband(self, east: float, north: float, last) -> bool:
+        return last is not None and math.hypot(east - last[0], north - last[1]) <= self.deadband
+
+    def currents_to_analyse(self, currents) -> list[tuple[float, float]]:
+        """Of ``currents`` (east, north) about to arrive in this order, with no parameter
+        change between them, those :meth:`on_current` will analyse: valid, and out of the
+        deadband of the last one taken.  The replay computes only these ahead."""
+        last, taken = self._current, []
+        for east, north in currents:
+            try:
+                check_current(east, north)
+            except ParameterError:
+                continue
+            current = (float(east), float(north))
+            if not self._within_deadband(*current, last):
+                taken.append(current)
+                last = current
+        return taken
 
     def on_parameters_message(self, text: str, now_ns: int) -> Step:
         """A ``buoy_parameters`` message: YAML parsed as rcl would, then applied atomically."""
@@ -933,7 +952,7 @@ class Monitor:
         viv = self._viv
         if viv.active:
             if viv.triggers:
-                detail = "; ".join(map(_describe_assessment, viv.triggers))
+                detail = self._trigger_text()
             else:
                 detail = f"clearing ({viv.quiet_count}/{viv.clear_after} quiet analyses)"
             conditions.append((Level.WARN, f"VIV: {detail}"))
@@ -944,11 +963,20 @@ class Monitor:
             conditions.append((Level.WARN, "strumming: " + ", ".join(
                 f"{a.source} {a.direction.replace('_', '-')} shedding over "
                 f"{a.mode_family.replace('_', '-')} modes" for a in strumming)))
-        level = self.level(now_ns)
-        if level == Level.OK:
-            return level, "OK"
-        ordered = sorted(conditions, key=lambda c: -c[0])  # stable: keeps insertion order
-        return level, "; ".join(text for _, text in ordered)
+        if not conditions:
+            return Level.OK, "OK"
+        # the worst first (the level, as level() gives); stable: keeps insertion order
+        ordered = sorted(conditions, key=lambda c: -c[0])
+        return ordered[0][0], "; ".join(text for _, text in ordered)
+
+    def _trigger_text(self) -> str:
+        """The VIV triggers described, kept until the hysteresis names others (every
+        decision, deadband and timer tick included, makes a headline)."""
+        triggers, cached = self._viv.triggers, self._trigger_description
+        if cached is None or cached[0] is not triggers:
+            cached = self._trigger_description = (
+                triggers, "; ".join(map(_describe_assessment, triggers)))
+        return cached[1]
 
     def status(self, now_ns: int) -> Status:
         """The diagnostic status at node-clock time ``now_ns``."""

@@ -250,7 +250,7 @@ def analyze(system: SystemParameters, current_east: float, current_north: float 
 
 def analyze_batch(system: SystemParameters, current_east, current_north,
                   settings: AnalysisSettings = AnalysisSettings(),
-                  table=None, build: bool = True) -> list[Analysis]:
+                  table=None) -> list[Analysis]:
     """:func:`analyze` for many currents: item i is ``analyze(system, e[i], n[i], settings)``.
 
     For the taut model the currents go in blocks of :data:`BATCH_BLOCK`,
@@ -273,9 +273,6 @@ def analyze_batch(system: SystemParameters, current_east, current_north,
         fed across batches (the replay's), or a SpeedTable whose pieces for these speeds
         are built (if not yet) and answer every current they certify.  The others are
         analysed directly.  Default: a TableOnDemand for these currents alone.
-    build : bool
-        With a SpeedTable, False: only its pieces already built answer (the caller
-        decides which are worth building).
 
     Raises
     ------
@@ -295,10 +292,10 @@ def analyze_batch(system: SystemParameters, current_east, current_north,
     if table.system != system or table.settings != settings:
         raise ValueError("the table is for another system or settings")
     if isinstance(table, TableOnDemand):
-        table, build = table.demand(speeds), False
+        table = table.demand(speeds)            # only the pieces due are built
+    else:
+        table.build(speeds)
     if table is not None:
-        if build:
-            table.build(speeds)
         return [table.analyze(e, n) or _indexed(index, analyze, system, e, n, settings)
                 for index, (e, n) in enumerate(zip(east, north))]
     if settings.model != "taut":

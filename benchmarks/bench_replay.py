@@ -2,7 +2,7 @@
 
     python benchmarks/bench_replay.py [--hours 24] [--models taut variable_tension]
                                       [--limit N] [--csv-only] [--topics NAME ...]
-                                      [--profile] [--json FILE]
+                                      [--still] [--profile] [--json FILE]
 
 For each frequency model it writes a synthetic record (make-sample-bag, mcap),
 replays it into an output bag (the full node output, as the CLI does) and
@@ -17,6 +17,9 @@ out_of_plane_frequencies equilibrium in_plane_damping_ratios
 out_of_plane_damping_ratios diagnostics``.  ``--profile`` prints where the time
 goes per message (cProfile, so inflated): reading, decoding, the batched
 physics, the monitor's decisions and status, serializing (cdr) and writing.
+``--still`` adds, per model, the replay of a record as long whose currents all stay
+within the deadband (one analysis in all): what a message costs the replay besides its
+analysis (reading, the monitor's decisions, the diagnostics at 1 Hz, the CSV row).
 
 Every input message is processed: currents within the node's 5 mm/s deadband
 produce no output, exactly as in the node, and the counts are reported.
@@ -63,8 +66,22 @@ def _limited_bag(src: Path, dst: Path, limit: int) -> Path:
     return dst
 
 
+def _still_bag(path: Path, hours: float) -> Path:
+    """A 1 Hz record of ``hours`` whose current moves by at most 2 mm/s: every current after
+    the first falls in the node's 5 mm/s deadband."""
+    from cable_buoy_ros.bags.bag_io import BagWriter
+    from cable_buoy_ros.bags.sample_bag import current_message
+    start = 1_717_200_000 * 10**9
+    with BagWriter(path, "mcap", compress=True) as writer:
+        writer.add_topic("/current", "geometry_msgs/msg/TwistStamped")
+        for k in range(int(hours * 3600)):
+            stamp = start + k * 10**9
+            writer.write("/current", stamp, current_message(stamp, 0.6 + 0.001 * (k % 3), 0.1))
+    return path
+
+
 def run(model: str, bag: Path, workdir: Path, profile: bool, csv_only: bool = False,
-        trace: int = 0, topics: list[str] | None = None) -> dict:
+        trace: int = 0, topics: list[str] | None = None, still: Path | None = None) -> dict:
     config = config_from_params_file(REPO / "config" / "table1.yaml")
     config.parameters["modes.model"] = model
     out = {}
@@ -74,10 +91,13 @@ def run(model: str, bag: Path, workdir: Path, profile: bool, csv_only: bool = Fa
     if topics:
         passes.append(("topics_subset", workdir / f"out_{model}_subset", None,
                        dataclasses.replace(config, topics=topics)))
-    for label, out_bag, csv_path, pass_config in passes:
+    for label, out_bag, csv_path, pass_config, record in [p + (bag,) for p in passes] + (
+            [("still_with_output_bag", workdir / f"still_{model}", None, config, still),
+             ("still_csv_only", None, workdir / f"still_{model}.csv", config, still)]
+            if still else []):
         rss0 = _maxrss_kib()
         t0 = time.perf_counter()
-        result = replay_bag(bag, out_bag, pass_config, csv_path=csv_path, progress=False,
+        result = replay_bag(record, out_bag, pass_config, csv_path=csv_path, progress=False,
                             overwrite=True)
         seconds = time.perf_counter() - t0
         out[label] = {
@@ -143,6 +163,8 @@ def main(argv=None) -> int:
                         help="also time a replay that writes only the CSV table")
     parser.add_argument("--topics", nargs="+", metavar="NAME",
                         help="also time a replay into an output bag of only these outputs")
+    parser.add_argument("--still", action="store_true",
+                        help="also time a record as long whose currents stay in the deadband")
     parser.add_argument("--tracemalloc", type=int, default=0, metavar="N",
                         help="also measure Python allocation peak on the first N messages")
     parser.add_argument("--json", help="write the results here")
@@ -155,6 +177,7 @@ def main(argv=None) -> int:
         generation = time.perf_counter() - t0
         if args.limit:
             bag = _limited_bag(bag, workdir / "record_limited", args.limit)
+        still = _still_bag(workdir / "still", args.hours) if args.still else None
         results = {"hours": args.hours, "limit": args.limit or None,
                    "record_messages": sum(info["counts"].values()),
                    "generation_s": round(generation, 2), "models": {}}
@@ -163,7 +186,7 @@ def main(argv=None) -> int:
                                                     if args.limit else ""))
         for model in args.models:
             r = run(model, bag, workdir, args.profile, args.csv_only, args.tracemalloc,
-                    args.topics)
+                    args.topics, still)
             results["models"][model] = r
             w = r["with_output_bag"]
             print(f"{model:17s} {w['messages_per_s']:9.0f} msg/s with output bag "
@@ -178,6 +201,12 @@ def main(argv=None) -> int:
                 print(f"{'':17s} {t['messages_per_s']:9.0f} msg/s with an output bag of "
                       f"{' '.join(args.topics)} ({t['seconds']:.1f} s, "
                       f"{t['output_bag_mib']} MiB out)")
+            for label, what in (("still_with_output_bag", "with output bag"),
+                                ("still_csv_only", "CSV only")):
+                if label in r:
+                    print(f"{'':17s} {r[label]['messages_per_s']:9.0f} msg/s {what}, every "
+                          f"current in the deadband ({r[label]['seconds']:.1f} s, "
+                          f"{r[label]['analyses']} analysis)")
             if "tracemalloc_peak_mib" in r:
                 t = r["tracemalloc_peak_mib"]
                 print(f"{'':17s} tracemalloc peak {t['peak_mib']} MiB over {t['messages']} "

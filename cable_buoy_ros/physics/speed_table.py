@@ -97,11 +97,14 @@ DECISION_MARGIN = 1e-8
 PIECE_AFTER = 100
 """Currents after which :class:`TableOnDemand` takes the fast path: the table is started
 after this many currents of its parameter set, and each piece of it is built once this
-many currents more have fallen in it, then answers them.  Starting a table costs about 50
-direct updates (its scan for the mode-count levels), a piece 26 direct updates or more
-(several hundred where the full model's damping ratios jump and it is halved), so whatever
-the currents do, at most about twice what the best choice would have is spent (the
-ski-rental rule)."""
+many currents more have fallen in it, then answers them (the ski-rental rule).  Starting a
+table costs about 50 direct updates (its scan for the mode-count levels), a piece 21 when
+it certifies at once, several hundred where the full model's damping ratios jump and it is
+halved (230 on average over the 17 base pieces of 0-2.2 m/s for Table 1).  A piece that
+gets exactly this many currents is where the rule does worst against knowing the future:
+(100 + cost) / min(100, cost), 5.8 times the best choice for a 21-update piece, 3.3 for a
+230-update one; a piece with many currents costs what it would have anyway, plus 100
+direct updates."""
 
 _ROUNDING_STEP = 1e-12       # relative speed step of the rounding probe
 _ROUNDING_SAFETY = 10.0

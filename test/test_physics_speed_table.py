@@ -156,6 +156,57 @@ def test_fast_path_through_the_veering_of_the_axial_mode():
     assert answered >= 170, len(refused)
 
 
+def _with_in_plane_hz(sample, change):
+    from cable_buoy_ros.physics import speed_table
+    return speed_table._Sample(sample.speed, sample.equilibrium, sample.modal,
+                               sample.deviations, sample.sources,
+                               (change(sample.hz[0]), sample.hz[1]), sample.damping,
+                               sample.shapes)
+
+
+def _probed_fit(monkeypatch, low, high, at_probes=None):
+    """_fit of [low, high] (variable_tension) with its in-plane frequencies off by 1e-8 at
+    the check points and their probes (a miss BUILD_TOLERANCE does not allow and rounding
+    could explain, so the piece probes; the probes then show it is none), or
+    ``at_probes`` applied at the probes instead."""
+    from cable_buoy_ros.physics import speed_table
+    settings = AnalysisSettings(model="variable_tension")
+    nodes = set(speed_table._speeds(low, high, speed_table._NODE_X).tolist())
+    checks = set(speed_table._speeds(low, high, speed_table.CHECK_POINTS).tolist())
+    sample, probed = speed_table._sample, []
+
+    def observed(system, settings, speed, count, needed):
+        result = sample(system, settings, speed, count, needed)
+        off = _with_in_plane_hz(result, lambda hz: hz * (1.0 + 1e-8))
+        if speed in checks:
+            return off
+        if speed not in nodes:
+            probed.append(speed)
+            return at_probes(result) if at_probes else off
+        return result
+
+    monkeypatch.setattr(speed_table, "_sample", observed)
+    return speed_table._fit(TABLE1, settings, low, high), probed
+
+
+def test_rounding_probes_stay_inside_the_table(monkeypatch):
+    """The top piece ends at 10 m/s, the largest current: its probes step inwards."""
+    table = SpeedTable(TABLE1, AnalysisSettings(model="variable_tension"))
+    assert table.top_speed == 10.0
+    low, high = table.base_pieces[-1]
+    _, probed = _probed_fit(monkeypatch, low, high)
+    assert len(probed) == 5 and low < min(probed) and max(probed) < high
+
+
+def test_a_nan_at_a_rounding_probe_fails_the_piece(monkeypatch):
+    """Probes that agree with the check points show the 1e-8 is no rounding: the piece
+    fails; NaN probes must not let it pass either (NaN compares false with every
+    tolerance)."""
+    for at_probes in (None, lambda sample: _with_in_plane_hz(sample, lambda hz: hz * np.nan)):
+        piece, probed = _probed_fit(monkeypatch, 0.5, 0.75, at_probes)
+        assert len(probed) == 5 and piece is None
+
+
 def test_a_table_answers_the_same_however_it_was_built():
     settings = AnalysisSettings(model="variable_tension")
     forward, backward = SpeedTable(TABLE1, settings), SpeedTable(TABLE1, settings)

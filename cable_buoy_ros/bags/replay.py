@@ -213,7 +213,7 @@ class BatchedAnalyze:
     :meth:`prepare` runs :func:`physics.analyze_batch` (one vectorised solve for
     taut; for the other models through the fast path where its pieces are built, by the
     parameter set's :class:`physics.TableOnDemand`, kept across batches) for the currents
-    the monitor is about to see; a call with the same
+    about to arrive that the monitor will analyse; a call with the same
     system and settings and one of those currents returns that analysis,
     anything else (a re-analysis after a parameter update, a batch that
     failed because one current was infeasible) is computed on the spot by
@@ -292,7 +292,7 @@ class Replayer:
         self._analysis_topics = [t for t in written if t != cdr.DIAGNOSTICS_TOPIC]
         self._diagnostics_topics = [t for t in written if t == cdr.DIAGNOSTICS_TOPIC]
         # diagnostics nobody encodes need no key/values
-        self.monitor.status_values = publish and bool(self._diagnostics_topics)
+        self.monitor.include_status_values = publish and bool(self._diagnostics_topics)
         self._last_input_ns: int | None = None
         self._outbox: list[tuple[int, Any]] = []     # (timestamp, publication or input)
         self.outcomes: dict[str, int] = {}

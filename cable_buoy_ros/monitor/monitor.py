@@ -558,7 +558,7 @@ class Monitor:
         self._configuration_text: tuple | None = None
         self._analysis_text: tuple | None = None
         self._trigger_description: tuple | None = None
-        self.status_values = True
+        self.include_status_values = True
         """False: the diagnostics published carry level and message but no key/values (a
         CSV-only replay counts them and never encodes them; the message and level decide
         when the next one is published, so they are still made)."""
@@ -913,7 +913,7 @@ class Monitor:
     def _diagnostics(self, now_ns: int, headline=None) -> DiagnosticsOutput:
         level, message = self._published_headline = headline or self._headline(now_ns)
         status = Status(level, message,
-                        tuple(self._values(int(now_ns))) if self.status_values else ())
+                        tuple(self._values(int(now_ns))) if self.include_status_values else ())
         return DiagnosticsOutput(int(now_ns), self.status_name, self.mooring_id, status)
 
     # ------------------------------------------------------------------ status

@@ -251,7 +251,9 @@ def analyze(system: SystemParameters, current_east: float, current_north: float 
 def analyze_batch(system: SystemParameters, current_east, current_north,
                   settings: AnalysisSettings = AnalysisSettings(),
                   table=None) -> list[Analysis]:
-    """:func:`analyze` for many currents: item i is ``analyze(system, e[i], n[i], settings)``.
+    """:func:`analyze` for many currents: item i is ``analyze(system, e[i], n[i], settings)``
+    (where the fast path answers, within its 1e-9 and with the same shedding assessments,
+    the full model's mode shapes up to sign).
 
     For the taut model the currents go in blocks of :data:`BATCH_BLOCK`,
     each through one vectorised equilibrium, one in-plane root solve and

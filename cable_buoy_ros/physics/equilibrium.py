@@ -321,7 +321,7 @@ def closed_form_deviations(system: SystemParameters, equilibrium: Equilibrium):
             (tension - equilibrium.tension) / equilibrium.tension)
 
 
-def closed_form_comparison(system: SystemParameters, deviations,
+def closed_form_comparison(system: SystemParameters, deviations, *,
                            angle_tolerance: float = CLOSED_FORM_ANGLE_TOLERANCE,
                            tension_tolerance: float = CLOSED_FORM_TENSION_TOLERANCE
                            ) -> ClosedFormComparison:
@@ -358,4 +358,5 @@ def compare_closed_form(system: SystemParameters, equilibrium: Equilibrium,
     and both deviations are within the tolerances (the paper's 2 % and 0.4 %).
     """
     return closed_form_comparison(system, np.stack(closed_form_deviations(system, equilibrium),
-                                                   axis=-2), angle_tolerance, tension_tolerance)
+                                                   axis=-2), angle_tolerance=angle_tolerance,
+                                  tension_tolerance=tension_tolerance)

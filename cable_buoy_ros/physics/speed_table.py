@@ -27,7 +27,8 @@ Certification, per piece, when it is built:
   check point and 1e-12 away, times 10; 1e-12 or below for every column of
   every model).  No interpolant can follow the direct computation closer than
   it follows itself.  A piece that meets the tolerance without it is not
-  probed; one that misses it by a thousand times fails unprobed;
+  probed; one whose check error exceeds 1e-7 of its column's largest magnitude
+  on the piece (1e5 times any rounding measured) fails unprobed;
 * a piece that fails is halved, down to ``MIN_WIDTH``; below that it is left
   to the direct computation.
 
@@ -92,7 +93,8 @@ BUILD_TOLERANCE = 1e-10
 
 DECISION_MARGIN = 1e-8
 """Relative distance from a band edge (or tie) below which the fast path declines to decide
-(raised to ten times a piece's measured rounding where that is larger)."""
+(raised to ten times a piece's measured rounding where that is larger; a piece whose check
+points meet BUILD_TOLERANCE without the rounding is not probed and keeps this margin)."""
 
 PIECE_AFTER = 100
 """Currents after which :class:`TableOnDemand` takes the fast path: the table is started
@@ -108,8 +110,9 @@ direct updates."""
 
 _ROUNDING_STEP = 1e-12       # relative speed step of the rounding probe
 _ROUNDING_SAFETY = 10.0
-_FAR_MISS = 1e3              # a check error this many times the tolerance: no rounding is that
-                             # large (measured: 1e-12 or below), so the piece fails unprobed
+_FAR_MISS = 1e-7             # a check error above this share of its column's largest magnitude
+                             # on the piece: no rounding is that large (measured: 1e-12 of it
+                             # or below), so the piece fails unprobed
 _SCAN_STEP = 0.01            # m/s, the scan for changes of the solved mode count
 _WINDOW_MARGIN = 1e-3        # relative widening of the excitation levels' range on a piece
 _WINDOW_NEIGHBOURS = 2       # modes either side of a level taken into a window
@@ -521,10 +524,10 @@ def _fit(system, settings, low, high) -> _Piece | None:
     """The certified piece on [low, high], or None if it misses the tolerance.
 
     The direct computation's rounding is measured (at the probes) only when the check
-    points miss BUILD_TOLERANCE without it, and a piece whose check points miss by far
-    more than any rounding fails without it, and one whose damping ratios jump between its
-    nodes fails on them alone: most pieces pass or fail on 21 direct updates or fewer
-    instead of 26.
+    points miss BUILD_TOLERANCE without it; a piece whose check points miss by far more
+    than any rounding (``_FAR_MISS``) fails without it, and one whose damping ratios jump
+    between its nodes fails on them alone: most pieces pass or fail on 21 direct updates
+    or fewer instead of 26.
     """
     node_speeds = _speeds(low, high, _NODE_X).tolist()
     check_speeds = _speeds(low, high, CHECK_POINTS).tolist()
@@ -559,14 +562,21 @@ def _fit(system, settings, low, high) -> _Piece | None:
     allowed = BUILD_TOLERANCE * np.maximum(np.abs(checks), scale)
     rounding = np.zeros(layout.columns)
     if np.any(error > allowed):
-        if np.any(error > _FAR_MISS * allowed):
+        if np.any(error > _FAR_MISS * np.maximum(np.abs(rows).max(axis=0), layout.floor)):
             return None
-        # each check point again a rounding step away: how far the direct computation
-        # differs from itself there
-        probes = [_sample(system, settings, speed * (1.0 + _ROUNDING_STEP) + _ROUNDING_STEP,
-                          count, needed) for speed in check_speeds]
+        # each check point again a rounding step away (inwards, so inside the table): how
+        # far the direct computation differs from itself there
+        steps = [speed * _ROUNDING_STEP + _ROUNDING_STEP for speed in check_speeds]
+        try:
+            probes = [_sample(system, settings, speed + step if speed + step <= high
+                              else speed - step, count, needed)
+                      for speed, step in zip(check_speeds, steps)]
+        except InfeasibleSystemError:
+            return None
         probes = np.array([_row(layout, sample, windows, published)
                            for sample in _aligned(samples[:1] + probes)[1:]])
+        if np.isnan(probes[:, ~nan_columns]).any():    # a damping ratio that comes and goes
+            return None
         probes[:, nan_columns] = 0.0
         rounding = _ROUNDING_SAFETY * np.abs(probes - checks).max(axis=0)
         if np.any(error > allowed + rounding):

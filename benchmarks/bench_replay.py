@@ -2,7 +2,7 @@
 
     python benchmarks/bench_replay.py [--hours 24] [--models taut variable_tension]
                                       [--limit N] [--csv-only] [--topics NAME ...]
-                                      [--still] [--profile] [--json FILE]
+                                      [--still] [--kept] [--profile] [--json FILE]
 
 For each frequency model it writes a synthetic record (make-sample-bag, mcap),
 replays it into an output bag (the full node output, as the CLI does) and
@@ -17,6 +17,9 @@ out_of_plane_frequencies equilibrium in_plane_damping_ratios
 out_of_plane_damping_ratios diagnostics``.  ``--profile`` prints where the time
 goes per message (cProfile, so inflated): reading, decoding, the batched
 physics, the monitor's decisions and status, serializing (cdr) and writing.
+``--kept`` adds two CSV-only replays with a table store of their own (``table_store``):
+the first starts empty and keeps the tables it builds, the second starts from them (a
+re-run, or the next bag of an archive with the same parameter sets).
 ``--still`` adds, per model, the replay of a record as long whose currents all stay
 within the deadband (one analysis in all): what a message costs the replay besides its
 analysis (reading, the monitor's decisions, the diagnostics at 1 Hz, the CSV row).
@@ -81,13 +84,20 @@ def _still_bag(path: Path, hours: float) -> Path:
 
 
 def run(model: str, bag: Path, workdir: Path, profile: bool, csv_only: bool = False,
-        trace: int = 0, topics: list[str] | None = None, still: Path | None = None) -> dict:
+        trace: int = 0, topics: list[str] | None = None, still: Path | None = None,
+        kept: bool = False) -> dict:
     config = config_from_params_file(REPO / "config" / "table1.yaml")
     config.parameters["modes.model"] = model
     out = {}
     passes = [("with_output_bag", workdir / f"out_{model}", None, config)]
     if csv_only:
         passes.append(("csv_only", None, workdir / f"out_{model}.csv", config))
+    if kept:
+        # a table store of its own, empty for the first pass: the second starts from it
+        storing = dataclasses.replace(config, options={
+            **config.options, "table_store": str(workdir / f"tables_{model}")})
+        passes += [("csv_storing", None, workdir / f"out_{model}.csv", storing),
+                   ("csv_from_kept", None, workdir / f"out_{model}.csv", storing)]
     if topics:
         passes.append(("topics_subset", workdir / f"out_{model}_subset", None,
                        dataclasses.replace(config, topics=topics)))
@@ -165,6 +175,9 @@ def main(argv=None) -> int:
                         help="also time a replay into an output bag of only these outputs")
     parser.add_argument("--still", action="store_true",
                         help="also time a record as long whose currents stay in the deadband")
+    parser.add_argument("--kept", action="store_true",
+                        help="also time two CSV-only replays with a table store (table_store): "
+                             "the first keeps its tables, the second starts from them")
     parser.add_argument("--tracemalloc", type=int, default=0, metavar="N",
                         help="also measure Python allocation peak on the first N messages")
     parser.add_argument("--json", help="write the results here")
@@ -186,7 +199,7 @@ def main(argv=None) -> int:
                                                     if args.limit else ""))
         for model in args.models:
             r = run(model, bag, workdir, args.profile, args.csv_only, args.tracemalloc,
-                    args.topics, still)
+                    args.topics, still, args.kept)
             results["models"][model] = r
             w = r["with_output_bag"]
             print(f"{model:17s} {w['messages_per_s']:9.0f} msg/s with output bag "
@@ -196,6 +209,11 @@ def main(argv=None) -> int:
             if "csv_only" in r:
                 print(f"{'':17s} {r['csv_only']['messages_per_s']:9.0f} msg/s CSV only "
                       f"({r['csv_only']['seconds']:.1f} s)")
+            for label, what in (("csv_storing", "CSV only, keeping its tables (empty store)"),
+                                ("csv_from_kept", "CSV only, from the tables kept")):
+                if label in r:
+                    print(f"{'':17s} {r[label]['messages_per_s']:9.0f} msg/s {what} "
+                          f"({r[label]['seconds']:.1f} s)")
             if "topics_subset" in r:
                 t = r["topics_subset"]
                 print(f"{'':17s} {t['messages_per_s']:9.0f} msg/s with an output bag of "

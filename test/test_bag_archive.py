@@ -321,3 +321,31 @@ def test_table_names_tell_equal_names_apart():
                                  Path("/e/2024/m1/rec"), Path("/d/x.mcap"), Path("/d/y")])
     assert names == ["d__2024__m1__rec", "m2__rec", "e__2024__m1__rec", "x", "y"]
     assert len(set(names)) == len(names)
+
+
+def test_a_table_store_is_shared_by_the_workers(setup, cluster, tmp_path):
+    """``table_store``: the workers keep the fast path's tables in the one directory, and
+    each bag's table is its single replay's within the fast path's 1e-9."""
+    _, client = cluster
+    params = tmp_path / "vt.yaml"
+    params.write_text(setup["params"].read_text()
+                      + '\n/**:\n  ros__parameters:\n    modes.model: "variable_tension"\n')
+    bags = [setup["bags"]["a"], setup["bags"]["b"]]
+    result = archive.run_archive(bags, tmp_path / "out", params=params, client=client,
+                                 table_store=tmp_path / "tables")
+    assert not result.failed
+    assert len(list((tmp_path / "tables").glob("*.npz"))) >= 1
+    config = config_from_params_file(params)
+    for bag, name in zip(bags, ("a__rec", "b__rec")):
+        replay_bag(bag, None, config, csv_path=tmp_path / f"{name}.ref.csv")
+        reference, table = _rows(tmp_path / f"{name}.ref.csv"), _rows(tmp_path / "out" /
+                                                                      f"{name}.csv")
+        assert len(reference) == len(table)
+        for expected, got in zip(reference, table):
+            for column, text in expected.items():
+                try:
+                    value = float(text)
+                except ValueError:
+                    assert got[column] == text, column
+                    continue
+                assert abs(float(got[column]) - value) <= 1e-9 * abs(value), column

@@ -21,6 +21,7 @@ from cable_buoy_ros.bags.bag_io import BagError, BagReader, BagWriter, qos_senso
 from cable_buoy_ros.monitor.cdr import equilibrium_from_message, equilibrium_stamp_ns
 from cable_buoy_ros.bags.replay import (OUTPUT_NAMES, ReplayConfig, config_from_params_file,
                                         output_topics, replay_bag)
+import cable_buoy_ros.bags.replay as replay_module
 from cable_buoy_ros.bags.sample_bag import write_sample_bag
 from cable_buoy_ros.bags.sample_record import SampleRecordConfig
 from cable_buoy_ros.physics import ParameterError
@@ -463,15 +464,9 @@ def test_chunks_and_batched_analyses_change_nothing(bags, tmp_path, monkeypatch)
         assert [d for _, _, d in got] == [d for _, _, d in reference], name
 
 
-def test_blas_threads_change_the_numbers_only_within_rounding(bags, replayed, tmp_path):
-    """One BLAS thread (the default) is bit-reproducible; threaded OpenBLAS splits its sums
-    by load, so more threads may change the last digits, and never more (README,
-    "Determinism")."""
-    _, csv_path, _ = replayed
-    config = config_from_params_file(PARAMS)
-    config.options["blas_threads"] = 2
-    replay_bag(bags["sqlite3"], None, config, csv_path=tmp_path / "threads2.csv")
-    with open(csv_path) as a, open(tmp_path / "threads2.csv") as b:
+def _worst_csv_difference(path_a: Path, path_b: Path) -> float:
+    """Largest relative difference of two CSVs' numbers (their text cells must be equal)."""
+    with open(path_a) as a, open(path_b) as b:
         one, two = list(csv.reader(a)), list(csv.reader(b))
     assert one[0] == two[0] and len(one) == len(two)
     worst = 0.0
@@ -483,7 +478,61 @@ def test_blas_threads_change_the_numbers_only_within_rounding(bags, replayed, tm
                 assert x == y
                 continue
             worst = max(worst, abs(fx - fy) / max(abs(fx), 1e-300))
-    assert worst <= 1e-9
+    return worst
+
+
+def test_a_kept_table_spares_the_next_replay_its_building(bags, tmp_path, monkeypatch):
+    """With ``table_store`` a replay keeps the pieces it built; the next replay of the
+    record starts from them: no table started, no piece built, no direct computation more
+    than the first made, and its CSV is the first's within the fast path's 1e-9."""
+    from cable_buoy_ros.physics import SpeedTable, analysis, speed_table
+
+    counts = {}
+
+    def counted(name, function):
+        def call(*args, **kwargs):
+            counts[name] += 1
+            return function(*args, **kwargs)
+        return call
+
+    monkeypatch.setattr(analysis, "analyze", counted("direct", analysis.analyze))
+    monkeypatch.setattr(replay_module.physics, "analyze", analysis.analyze)
+    monkeypatch.setattr(speed_table, "_sample", counted("samples", speed_table._sample))
+    monkeypatch.setattr(SpeedTable, "__init__", counted("tables", SpeedTable.__init__))
+    config = config_from_params_file(PARAMS)
+    config.parameters["modes.model"] = "variable_tension"
+    config.options["table_store"] = str(tmp_path / "tables")
+    runs = []
+    for name in ("first.csv", "second.csv"):
+        counts.update(direct=0, samples=0, tables=0)
+        result = replay_bag(bags["mcap"], None, config, csv_path=tmp_path / name)
+        runs.append((dict(counts), result))
+    (first, first_result), (second, second_result) = runs
+    # the record's three parameter sets each started a table and built what paid
+    assert first["tables"] == 3 and first["samples"] >= 3 * 16
+    assert len(list((tmp_path / "tables").glob("*.npz"))) == 3
+    assert second["tables"] == second["samples"] == 0
+    assert second["direct"] <= first["direct"]
+    assert first_result.outcomes == second_result.outcomes
+    assert second_result.table_store_problems == []
+    assert _worst_csv_difference(tmp_path / "first.csv", tmp_path / "second.csv") <= 1e-9
+    # a directory that cannot be made is a configuration error, before anything is written
+    (tmp_path / "file").write_text("")
+    config.options["table_store"] = str(tmp_path / "file" / "tables")
+    with pytest.raises(BagError, match="table_store"):
+        replay_bag(bags["mcap"], None, config, csv_path=tmp_path / "third.csv")
+    assert not (tmp_path / "third.csv").exists()
+
+
+def test_blas_threads_change_the_numbers_only_within_rounding(bags, replayed, tmp_path):
+    """One BLAS thread (the default) is bit-reproducible; threaded OpenBLAS splits its sums
+    by load, so more threads may change the last digits, and never more (README,
+    "Determinism")."""
+    _, csv_path, _ = replayed
+    config = config_from_params_file(PARAMS)
+    config.options["blas_threads"] = 2
+    replay_bag(bags["sqlite3"], None, config, csv_path=tmp_path / "threads2.csv")
+    assert _worst_csv_difference(csv_path, tmp_path / "threads2.csv") <= 1e-9
 
 
 def test_replay_builds_a_fast_path_piece_only_where_currents_keep_falling():

@@ -35,7 +35,9 @@ def test_direct_until_prepared_then_fast_and_equal():
                                rtol=0, atol=1e-9)
     assert [a.classification for a in again.shedding] == \
         [a.classification for a in first.shedding]
-    pieces, answers = dict(analyzer.status_values()).values()
+    values = dict(analyzer.status_values())
+    pieces, answers = values["fast path pieces"], values["fast path answers"]
+    assert values["fast path tables kept in"] == "no"
     assert pieces.startswith(f"{2 * NEIGHBOURS + 1} of ") and answers == "1/2"
     assert not pieces.endswith("preparing")
     # what the node answers at once: the table's answer, or None where only direct can
@@ -115,3 +117,42 @@ def test_the_answers_go_on_while_another_thread_prepares():
         stop.set()
         thread.join()
     assert analyzer.direct_answers + analyzer.fast_answers == 60
+
+
+def test_a_kept_table_is_loaded_instead_of_built(tmp_path, monkeypatch):
+    """With ``table_store`` every piece built is kept; a new analyzer (a restarted node)
+    loads them in one step, builds nothing, and answers from them as the first did."""
+    first = FastPathAnalyzer()
+    first.table_store = str(tmp_path / "tables")
+    first(TABLE1, 0.6, 0.2, TAUT)
+    while first.prepare_step():
+        pass
+    assert len(list((tmp_path / "tables").glob("*.npz"))) == 1
+    assert dict(first.status_values())["fast path tables kept in"] == str(tmp_path / "tables")
+    built = []
+    monkeypatch.setattr(SpeedTable, "build_piece",
+                        lambda table, index: built.append(index))   # must not be called
+    again = FastPathAnalyzer()
+    again.table_store = str(tmp_path / "tables")
+    again(TABLE1, 0.6, 0.2, TAUT)                # direct: the node has not loaded it yet
+    assert not again.prepare_step() and built == []      # loaded, nothing left to build
+    assert not again.wait_for_work(timeout=0.0)
+    assert again.table.built_count == first.table.built_count == 2 * NEIGHBOURS + 1
+    for east in np.linspace(0.3, 0.9, 25):
+        a, b = first.from_table(TABLE1, east, 0.2, TAUT), again.from_table(TABLE1, east, 0.2, TAUT)
+        assert (a is None) == (b is None)
+        if a is not None:
+            assert a.in_plane_hz.tolist() == b.in_plane_hz.tolist()
+            assert a.shedding == b.shedding
+
+
+def test_a_table_store_that_cannot_be_made_leaves_the_fast_path_working(tmp_path):
+    (tmp_path / "file").write_text("")
+    analyzer = FastPathAnalyzer()
+    analyzer.table_store = str(tmp_path / "file" / "tables")
+    analyzer(TABLE1, 0.6, 0.2, TAUT)
+    while analyzer.prepare_step():
+        pass
+    assert analyzer.from_table(TABLE1, 0.6, 0.2, TAUT) is not None
+    kept = dict(analyzer.status_values())["fast path tables kept in"]
+    assert kept.startswith("no: cannot create the directory"), kept

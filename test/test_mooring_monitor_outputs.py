@@ -7,6 +7,7 @@ computed here with the physics core from the same file and the same current.
 from __future__ import annotations
 
 import math
+import signal
 
 import numpy as np
 import pytest
@@ -209,6 +210,38 @@ def test_use_sim_time(ros, monitor_io, launch_node):
             break
     status = monitor_io.statuses()[-1]
     assert level_of(status) == 3 and "no current for" in status.message
+
+
+def test_a_restarted_node_answers_from_the_table_it_kept(monitor_io, launch_node, tmp_path):
+    """``table_store``: the pieces a node built are kept on disk; the same node restarted
+    loads them instead of building them (preparation takes no piece) and answers from
+    them from its second current on."""
+    model = {"modes.model": "variable_tension", "table_store": str(tmp_path / "tables")}
+    first = launch_node(params=model)
+    monitor_io.send_current(0.55, 0.0, 1 * S)
+    monitor_io.wait_outputs(1 * S)
+    monitor_io.wait_status(
+        lambda s: values_of(s).get("fast path pieces", "").startswith("3 of ")
+        and "preparing" not in values_of(s)["fast path pieces"],
+        timeout=60.0, message="the fast path's three pieces around 0.55 m/s")
+    assert first.stop(signal.SIGINT) == 0
+    assert len(list((tmp_path / "tables").glob("*.npz"))) == 1
+    monitor_io.inbox["diagnostics"].messages.clear()        # the first node's statuses
+    launch_node(params=model)
+    for index, (east, north) in enumerate([(0.5, 0.2), (0.58, -0.1)], start=10):
+        monitor_io.send_current(east, north, index * S)
+        outputs = monitor_io.wait_outputs(index * S)
+        expected = expected_analysis(east, north, **{"modes.model": "variable_tension"})
+        np.testing.assert_allclose(outputs["in_plane"].data, expected.in_plane_hz, rtol=1e-9)
+        if index == 10:        # the first is direct; the table is loaded meanwhile
+            monitor_io.wait_status(
+                lambda s: values_of(s).get("fast path pieces", "").startswith("3 of ")
+                and "preparing" not in values_of(s)["fast path pieces"],
+                timeout=20.0, message="the kept pieces loaded")
+    status = monitor_io.wait_status(
+        lambda s: values_of(s).get("fast path answers") == "1/2", timeout=10.0,
+        message="the second answer from the kept table")
+    assert values_of(status)["fast path tables kept in"] == str(tmp_path / "tables")
 
 
 def test_the_node_answers_from_its_fast_path_once_prepared(monitor_io, launch_node):

@@ -27,6 +27,14 @@ Per bag, in the output folder:
 bags with equal names in different folders get as many parent folder names
 as it takes to tell them apart (``2024__m1__rec``).
 
+With a table store (``table_store=``, ``--table-store DIR``, or the params file's
+``table_store``; a directory every worker sees) the fast path's tables are kept there, one
+file per parameter set (:class:`cable_buoy_ros.monitor.table_store.TableStore`): a
+parameter set shared by many bags, or met again on a re-run, is built once, not once per
+bag.  A bag's numbers then depend on the pieces already kept (the table's answer or the
+direct computation's, equal within 1e-9): the last printed digit may differ from a
+replay without the store.
+
 ``summary.csv`` has one row per bag (in the order given): its path, status
 (``ok``/``error``), error text, time span, messages, analyses, hours under VIV
 warning, maximum tensions, the range of the lowest in-plane and out-of-plane
@@ -545,8 +553,8 @@ def run_archive(bags: Sequence[str | os.PathLike], out_dir: str | os.PathLike, *
                 params: str | os.PathLike | None, fmt: str = "csv", workers: int | None = None,
                 scheduler: str | None = None, client=None, progress: bool | None = None,
                 stream=None, error_prefix: str | None = None,
-                dashboard_address: str | None = ":0", config_overrides: dict | None = None
-                ) -> ArchiveResult:
+                dashboard_address: str | None = ":0", config_overrides: dict | None = None,
+                table_store: str | os.PathLike | None = None) -> ArchiveResult:
     """Replay every bag into ``out_dir`` on Dask; see the module doc.
 
     ``client``: an existing ``distributed.Client`` to use (else a LocalCluster of
@@ -555,7 +563,8 @@ def run_archive(bags: Sequence[str | os.PathLike], out_dir: str | os.PathLike, *
     ``error_prefix``, every failed bag is printed on ``stream`` as one line as it fails.
     Bad bags do not raise: they are rows with ``status`` ``error``.  Ctrl-C
     (KeyboardInterrupt) cancels the tasks, shuts a LocalCluster down, removes the
-    temporary files of unfinished tables and propagates.
+    temporary files of unfinished tables and propagates.  ``table_store``: the directory of
+    the kept speed tables (default: the params file's ``table_store``; none if empty).
     """
     require_extra()
     from cable_buoy_ros.bags.replay import config_from_params_file
@@ -572,6 +581,8 @@ def run_archive(bags: Sequence[str | os.PathLike], out_dir: str | os.PathLike, *
     params_sha = hashlib.sha256(Path(params).read_bytes()).hexdigest() if params else "defaults"
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    if table_store is not None:
+        config.options["table_store"] = str(table_store)
     jobs = _jobs(bags, out_dir, fmt, params_sha)
     result = ArchiveResult()
     rows: dict[int, dict] = {}

@@ -76,7 +76,8 @@ from cable_buoy_ros.ros import messages
 from cable_buoy_ros import physics
 from cable_buoy_ros.bags.bag_io import (BagError, BagReader, BagWriter, STORAGE_FORMATS, atomic_path, fq_topic,
                      qos_latched)
-from cable_buoy_ros.monitor.monitor import Monitor, check_node_parameters
+from cable_buoy_ros.monitor.monitor import OPTION_SPECS, Monitor, check_node_parameters
+from cable_buoy_ros.monitor.table_store import TableStore
 from cable_buoy_ros.monitor.threads import DEFAULT_BLAS_THREADS, limit_blas_threads
 from cable_buoy_ros.physics import InfeasibleSystemError, ParameterError
 
@@ -201,6 +202,7 @@ class ReplayResult:
     last_stamp_ns: int | None = None
     out_bag: str | None = None
     csv: str | None = None
+    table_store_problems: list = field(default_factory=list)   # files unreadable/unwritten
 
     @property
     def rate(self) -> float:
@@ -213,7 +215,9 @@ class BatchedAnalyze:
     :meth:`prepare` runs :func:`physics.analyze_batch` (one vectorised solve for
     taut; for the other models through the fast path where its pieces are built, by the
     parameter set's :class:`physics.TableOnDemand`, kept across batches) for the currents
-    about to arrive that the monitor will analyse; a call with the same
+    about to arrive that the monitor will analyse; with a :class:`TableStore`, a parameter
+set's table starts from the pieces stored for it, and :meth:`keep` stores those built
+since (at a parameter change and at the end of the replay).  A call with the same
     system and settings and one of those currents returns that analysis,
     anything else (a re-analysis after a parameter update, a batch that
     failed because one current was infeasible) is computed on the spot by
@@ -221,15 +225,22 @@ class BatchedAnalyze:
     every decision.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, store: TableStore | None = None) -> None:
         self._for: tuple | None = None
         self._ready: dict[tuple[float, float], Any] = {}
         self._demand: physics.TableOnDemand | None = None
+        self._store = store
+        self._kept_count = 0     # base pieces of the table in use already in the store
 
     def prepare(self, system, settings, currents: list[tuple[float, float]]) -> None:
         if self._for is None or system != self._for[0] or settings != self._for[1]:
             # one table at a time: bounded memory
-            self._demand = physics.TableOnDemand(system, settings)
+            self.keep()
+            stored = None
+            if self._store is not None and settings.model != "taut":
+                stored = self._store.load(system, settings)
+            self._kept_count = 0 if stored is None else stored.built_count
+            self._demand = physics.TableOnDemand(system, settings, stored)
         self._for = (system, settings)
         self._ready = {}
         if not currents:
@@ -240,6 +251,19 @@ class BatchedAnalyze:
         except (InfeasibleSystemError, ParameterError):
             return  # one by one below, so each current gets its own outcome
         self._ready = {(a.current_east, a.current_north): a for a in analyses}
+
+    @property
+    def store_problems(self) -> list[str]:
+        """Files of the store that could not be read or written (one line each)."""
+        return list(self._store.problems) if self._store is not None else []
+
+    def keep(self) -> None:
+        """Store the table in use if it has pieces the store has not (with a store)."""
+        table = self.table
+        if self._store is not None and table is not None and \
+                table.built_count > self._kept_count:
+            self._store.save(table)
+            self._kept_count = table.built_count
 
     @property
     def table(self) -> physics.SpeedTable | None:
@@ -253,6 +277,19 @@ class BatchedAnalyze:
             if found is not None:
                 return found
         return physics.analyze(system, east, north, settings)
+
+
+def _table_store(options) -> TableStore | None:
+    """The store of the ``table_store`` option (None when empty)."""
+    directory = OPTION_SPECS["table_store"].validate(options.get("table_store", ""))
+    if not directory:
+        return None
+    directory = Path(directory).expanduser()
+    try:
+        return TableStore(directory)
+    except OSError as exc:
+        raise ParameterError(f"table_store = {str(directory)!r}: cannot create the "
+                             f"directory ({exc.strerror or exc})") from None
 
 
 class Replayer:
@@ -277,8 +314,8 @@ class Replayer:
         self.config = config
         self.row = row
         self.publish = publish
-        self.analyze = BatchedAnalyze()
         try:
+            self.analyze = BatchedAnalyze(_table_store(config.options))
             self.monitor = Monitor(config.parameters, config.options, start_ns=0,
                                    node_name=config.node_name, namespace=config.namespace,
                                    analyze=self.analyze)
@@ -602,6 +639,8 @@ def replay_bag(in_bag: str | os.PathLike, out_bag: str | os.PathLike | None,
                         writer.add_topic(topic, topics[topic], reader.offered_qos(topic))
 
             replayer = Replayer(config, publish=writer is not None)
+            # pieces built are kept even if the replay fails: they stay right
+            stack.callback(replayer.analyze.keep)
             if csv_path is not None:
                 tmp_csv = stack.enter_context(atomic_path(csv_path, overwrite=True))
                 csv_file = stack.enter_context(open(tmp_csv, "w", newline="", encoding="utf-8"))
@@ -640,6 +679,7 @@ def replay_bag(in_bag: str | os.PathLike, out_bag: str | os.PathLike | None,
     result.outcomes = dict(replayer.outcomes)
     result.outputs = {topic: count for topic, count in replayer.published.items() if count}
     result.monitor_counts = dict(replayer.monitor.counts)
+    result.table_store_problems = replayer.analyze.store_problems
     result.messages_read = n
     result.seconds = time.monotonic() - started
     return result

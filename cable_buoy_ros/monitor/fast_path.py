@@ -11,15 +11,20 @@ and stops when they are covered.  The node calls it on a thread of its own, so
 currents keep being answered (directly) while the table is prepared.  A
 parameter change replaces the target: the table of the old parameters is
 dropped (one table is kept, so memory stays bounded) and preparation starts
-again for the new ones.
+again for the new ones.  With :attr:`FastPathAnalyzer.table_store` (the node's
+``table_store`` option) the table of a parameter set starts from the pieces kept there,
+and every piece built is kept (:class:`~cable_buoy_ros.monitor.table_store.TableStore`),
+so a restarted node answers from its table as soon as it has loaded it.
 """
 
 from __future__ import annotations
 
 import math
 import threading
+from pathlib import Path
 
 from cable_buoy_ros import physics
+from cable_buoy_ros.monitor.table_store import TableStore
 from cable_buoy_ros.physics import InfeasibleSystemError
 
 __all__ = ["FastPathAnalyzer", "NEIGHBOURS"]
@@ -42,6 +47,8 @@ class FastPathAnalyzer:
         # (target, reason) of a parameter set whose table could not be built: not retried
         self._unprepared: tuple | None = None
         self.enabled = True                    # False: every answer direct, nothing prepared
+        self.table_store = ""                  # directory of the kept tables ("" = none)
+        self._store: tuple = ("", None, None)  # (directory, TableStore, why there is none)
         self.fast_answers = 0
         self.direct_answers = 0
 
@@ -99,9 +106,31 @@ class FastPathAnalyzer:
             pieces = f"{table.built_count} of {len(table.base_pieces)} built"
             if self._has_work():
                 pieces += ", preparing"
+        directory, store, problem = self._store
+        if not directory:
+            kept = "no"
+        elif problem is not None:
+            kept = f"no: {problem}"
+        else:
+            kept = directory + (f" ({store.problems[-1]})" if store and store.problems else "")
         return [("fast path pieces", pieces),
                 ("fast path answers", f"{self.fast_answers}/"
-                                      f"{self.fast_answers + self.direct_answers}")]
+                                      f"{self.fast_answers + self.direct_answers}"),
+                ("fast path tables kept in", kept)]
+
+    def _kept_tables(self) -> TableStore | None:
+        """The store of :attr:`table_store` (made when the directory changes; None if empty
+        or it cannot be made, and the status says why)."""
+        directory = self.table_store
+        if directory != self._store[0]:
+            store = problem = None
+            if directory:
+                try:
+                    store = TableStore(Path(directory).expanduser())
+                except OSError as exc:
+                    problem = f"cannot create the directory ({exc.strerror or exc})"
+            self._store = (directory, store, problem)
+        return self._store[1]
 
     @property
     def table(self) -> physics.SpeedTable | None:
@@ -133,9 +162,11 @@ class FastPathAnalyzer:
         if target is None or speed is None or not self._has_work():
             return False
         table = self._table
+        store = self._kept_tables()
         try:
             if table is None or (table.system, table.settings) != target:
-                table = self._table = physics.SpeedTable(*target)
+                stored = store.load(*target) if store is not None else None
+                table = self._table = stored or physics.SpeedTable(*target)
             index = table.base_index(speed)
             pending = [] if index is None else [
                 i for i in range(max(index - NEIGHBOURS, 0),
@@ -143,6 +174,8 @@ class FastPathAnalyzer:
                 if not table.is_built(i)]
             if pending:
                 table.build_piece(min(pending, key=lambda i: abs(i - index)))
+                if store is not None:
+                    store.save(table)
         except InfeasibleSystemError:
             self._unprepared = target, "no taut equilibrium"
             return False

@@ -181,6 +181,11 @@ OPTION_SPECS: dict[str, ParameterSpec] = {
                       "Answer from the fast path (a table over current speed, prepared in "
                       "the background) wherever it certifies the answer; false: always the "
                       "direct computation", kind="bool"),
+        ParameterSpec("table_store", "", "",
+                      "Directory where the fast path's tables are kept between runs, a file "
+                      "per parameter set and code version: a restart, or a replay, loads "
+                      "the pieces built before instead of building them again; empty: not "
+                      "kept", kind="path"),
         ParameterSpec("blas_threads", DEFAULT_BLAS_THREADS, "",
                       "BLAS threads of the computation; 0 = the library's default (one per "
                       "core). One thread is faster for these small matrices and "
@@ -609,6 +614,11 @@ class Monitor:
     @property
     def fast_path(self) -> bool:
         return self._options["fast_path"]
+
+    @property
+    def table_store(self) -> str:
+        """Directory of the kept fast-path tables ("" = not kept)."""
+        return self._options["table_store"]
 
     @property
     def diagnostic_period(self) -> float:

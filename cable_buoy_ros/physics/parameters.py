@@ -52,8 +52,9 @@ MODELS = ("full", "variable_tension", "taut")
 class ParameterSpec:
     """Name, default, unit, allowed range and meaning of one input.
 
-    ``kind`` is ``"float"``, ``"int"``, ``"bool"``, ``"choice"`` or ``"name"`` (an
-    identifier without white space; empty means "derived", see its description).
+    ``kind`` is ``"float"``, ``"int"``, ``"bool"``, ``"choice"``, ``"name"`` (an
+    identifier without white space; empty means "derived", see its description) or
+    ``"path"`` (a file system path, any text; empty means "none").
     Ranges are inclusive unless ``exclusive_minimum`` is set (strictly positive
     quantities).
     """
@@ -75,6 +76,8 @@ class ParameterSpec:
             return "true or false"
         if self.kind == "name":
             return "no white space; empty: derived from the namespace"
+        if self.kind == "path":
+            return "a directory; empty: none"
         low = ">" if self.exclusive_minimum else ">="
         unit = f" {self.unit}" if self.unit and self.unit != "1" else ""
         return f"{low} {self.minimum:g} and <= {self.maximum:g}{unit}"
@@ -98,6 +101,10 @@ class ParameterSpec:
             if not isinstance(value, str) or any(c.isspace() for c in value):
                 raise ParameterError(
                     f"{self.name} = {value!r} must be a name without white space")
+            return value
+        if self.kind == "path":
+            if not isinstance(value, str) or "\0" in value:
+                raise ParameterError(f"{self.name} = {value!r} must be a path (a string)")
             return value
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ParameterError(

@@ -151,6 +151,7 @@ class _Layout:
     """Where each published quantity sits in a piece's columns."""
 
     def __init__(self, points: int, published: int, windows: tuple, shape_widths: tuple):
+        self.published, self.shape_widths = published, shape_widths
         sizes = [("tension", points), ("angle", points), ("curvature", points),
                  ("horizontal", points), ("vertical", points),
                  ("angle_deviation", points), ("tension_deviation", points),
@@ -198,15 +199,105 @@ class SpeedTable:
 
     def __init__(self, system: SystemParameters, settings: AnalysisSettings) -> None:
         system.check_feasible()
+        top_speed = _laydown_speed(system)
+        self._start(system, settings, top_speed, _count_changes(system, settings, top_speed))
+
+    def _start(self, system, settings, top_speed: float, breakpoints: list) -> None:
         self.system, self.settings = system, settings
-        self.top_speed = _laydown_speed(system)
-        self.breakpoints = _count_changes(system, settings, self.top_speed)
+        self.top_speed, self.breakpoints = top_speed, breakpoints
         edges = sorted(set(np.arange(0.0, self.top_speed, BASE_WIDTH).tolist())
                        | set(self.breakpoints) | {self.top_speed})
         self.base_pieces = [(low, high) for low, high in zip(edges, edges[1:]) if high > low]
         self._lowers = [low for low, _ in self.base_pieces]
         self._built: dict[int, list] = {}
         self._piece_lowers: dict[int, list] = {}
+
+    # ------------------------------------------------------------ as arrays
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        """The table as named arrays (what :meth:`from_arrays` takes back): its domain and
+        every built piece, certified or not, exactly.  For keeping a table beyond the
+        process (``numpy.savez``); the parameter set is not included, the caller keys the
+        arrays by it."""
+        arrays = {"domain": np.array([self.top_speed, *self.breakpoints])}
+        pieces = []            # (base index, lower, upper, certified, margin, points, published)
+        for index, built in sorted(self._built.items()):
+            for piece in built:
+                k = len(pieces)
+                if isinstance(piece, _Uncertified):
+                    pieces.append((index, piece.lower, piece.upper, 0, 0.0, 0, 0))
+                    continue
+                layout = piece.layout
+                pieces.append((index, piece.lower, piece.upper, 1, piece.margin,
+                               len(layout.arc_length), layout.published))
+                arrays[f"{k}.coefficients"] = piece.coefficients
+                arrays[f"{k}.nan_columns"] = piece.nan_columns
+                arrays[f"{k}.in_plane_window"] = piece.windows[0]
+                arrays[f"{k}.out_of_plane_window"] = piece.windows[1]
+                arrays[f"{k}.shape_widths"] = np.array(layout.shape_widths)
+                arrays[f"{k}.arc_length"] = layout.arc_length
+        arrays["pieces"] = np.array(pieces, dtype=float).reshape(-1, 7)
+        return arrays
+
+    @classmethod
+    def from_arrays(cls, system: SystemParameters, settings: AnalysisSettings,
+                    arrays) -> "SpeedTable":
+        """The table :meth:`to_arrays` gave, for the parameter set it was built for (the
+        caller's to know: nothing here can tell); its pieces answer as they did there.
+
+        Raises
+        ------
+        ValueError
+            If the arrays are not a table's (missing or misshapen).
+        """
+        try:
+            domain = np.asarray(arrays["domain"], dtype=float)
+            table = cls.__new__(cls)
+            table._start(system, settings, float(domain[0]), domain[1:].tolist())
+            rows = np.asarray(arrays["pieces"], dtype=float)
+            built: dict[int, list] = {}
+            for k, (index, lower, upper, certified, margin, points, published) in \
+                    enumerate(rows.tolist()):
+                if not certified:
+                    piece = _Uncertified(lower, upper)
+                else:
+                    windows = tuple(np.asarray(arrays[f"{k}.{family}_window"], dtype=np.int64)
+                                    for family in ("in_plane", "out_of_plane"))
+                    layout = _Layout(int(points), int(published), windows, tuple(
+                        int(w) for w in arrays[f"{k}.shape_widths"]))
+                    layout.arc_length = np.array(arrays[f"{k}.arc_length"], dtype=float)
+                    coefficients = np.array(arrays[f"{k}.coefficients"], dtype=float)
+                    nan_columns = np.array(arrays[f"{k}.nan_columns"], dtype=bool)
+                    if coefficients.shape != (NODES, layout.columns) or \
+                            nan_columns.shape != (layout.columns,) or \
+                            layout.arc_length.shape != (int(points),):
+                        raise ValueError(f"piece {k} is misshapen")
+                    coefficients.flags.writeable = False
+                    piece = _Piece(lower, upper, coefficients, nan_columns, windows, margin,
+                                   layout)
+                built.setdefault(int(index), []).append(piece)
+        except (KeyError, IndexError, TypeError) as exc:
+            raise ValueError(f"not a speed table's arrays: {type(exc).__name__}: {exc}") \
+                from None
+        for index, pieces in built.items():
+            if not 0 <= index < len(table.base_pieces):
+                raise ValueError(f"base piece {index} is outside the table")
+            pieces.sort(key=lambda p: p.lower)
+            table._built[index] = pieces
+            table._piece_lowers[index] = [p.lower for p in pieces]
+        return table
+
+    def merge(self, other: "SpeedTable") -> int:
+        """Take the base pieces ``other`` (a table of the same parameter set, over the same
+        domain) has built and this one has not; returns how many.  A piece depends on the
+        parameter set alone, so either table's is the same."""
+        if (other.system, other.settings) != (self.system, self.settings) or \
+                other.base_pieces != self.base_pieces:
+            raise ValueError("the tables are of different parameter sets or domains")
+        taken = [index for index in other._built if index not in self._built]
+        for index in taken:
+            self._built[index] = other._built[index]
+            self._piece_lowers[index] = other._piece_lowers[index]
+        return len(taken)
 
     # ----------------------------------------------------------------- building
     def base_index(self, speed: float) -> int | None:
@@ -304,11 +395,18 @@ class TableOnDemand:
     ----------
     system : SystemParameters
     settings : AnalysisSettings
+    table : SpeedTable, optional
+        A table of this parameter set kept from before (:meth:`SpeedTable.from_arrays`):
+        started already, its built pieces answer at once and the others are built by the
+        rule.
     """
 
-    def __init__(self, system: SystemParameters, settings: AnalysisSettings) -> None:
+    def __init__(self, system: SystemParameters, settings: AnalysisSettings,
+                 table: SpeedTable | None = None) -> None:
+        if table is not None and (table.system, table.settings) != (system, settings):
+            raise ValueError("the table is for another system or settings")
         self.system, self.settings = system, settings
-        self.table: SpeedTable | None = None
+        self.table: SpeedTable | None = table
         """The table (None before :data:`PIECE_AFTER` currents, and for taut)."""
         self._seen = 0
         self._met: dict[int, int] = {}      # currents per base piece not yet built

@@ -253,6 +253,7 @@ class MooringMonitorNode(Node):
             raise ConfigurationError(f"invalid configuration: {exc}") from None
         limit_blas_threads(self.monitor.blas_threads)
         self.fast_path.enabled = self.monitor.fast_path
+        self.fast_path.table_store = self.monitor.table_store
 
         self._output_publishers = {
             topic: self.create_publisher(msg_type, "~/" + topic, LATCHED_QOS)
@@ -341,6 +342,7 @@ class MooringMonitorNode(Node):
             {p.name: p.value for p in parameters if p.name in SPECS}, self._now_ns()))
         limit_blas_threads(self.monitor.blas_threads)
         self.fast_path.enabled = self.monitor.fast_path
+        self.fast_path.table_store = self.monitor.table_store
         if self.monitor.diagnostic_period != period:
             self._timer.cancel()
             self.destroy_timer(self._timer)

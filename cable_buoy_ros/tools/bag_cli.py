@@ -94,11 +94,15 @@ def _replay(args) -> int:
     config = config_from_params_file(args.params, current_topic=args.current_topic,
                                      parameters_topic=args.parameters_topic,
                                      topics=args.topics)
+    if args.table_store is not None:
+        config.options["table_store"] = args.table_store
     if args.out_bag is None and args.csv is None:
         raise BagError("nothing to write: give OUT_BAG, --csv FILE or both")
     result = replay_bag(args.in_bag, args.out_bag, config, csv_path=args.csv,
                         storage=args.storage, progress=args.progress, overwrite=args.force,
                         compress=args.compress)
+    for problem in result.table_store_problems:
+        print(f"cable-buoy replay: warning: {problem}", file=sys.stderr)
     outcomes = ", ".join(f"{k} {v}" for k, v in sorted(result.outcomes.items()))
     written = ", ".join(str(path) for path in (args.out_bag, args.csv) if path is not None)
     print(f"replayed {result.messages_read} messages ({outcomes}) in {result.seconds:.1f} s "
@@ -116,7 +120,7 @@ def _replay_archive(args) -> int:
                            "has its own workers")
     result = run_archive(args.bags, args.out, params=args.params, fmt=args.format,
                          workers=args.workers, scheduler=args.scheduler,
-                         progress=args.progress,
+                         progress=args.progress, table_store=args.table_store,
                          error_prefix="cable-buoy replay-archive: error: ")
     skipped = len(result.rows) - len(result.replayed) - len(result.failed)
     print(f"replay-archive: {len(result.rows)} bags ({len(result.replayed)} replayed, "
@@ -182,6 +186,10 @@ def register(subparsers) -> None:
                         "it publishes): its topic names without the node's prefix, "
                         "in_plane_frequencies ... out_of_plane_damping_ratios, or "
                         "diagnostics; the input topics are copied, the CSV is unaffected")
+    p.add_argument("--table-store", metavar="DIR",
+                   help="keep the fast path's tables in DIR, one file per parameter set, and "
+                        "start from those kept there (default: the params file's table_store; "
+                        "none)")
     p.add_argument("--current-topic", default="/current")
     p.add_argument("--parameters-topic", default="/buoy_parameters")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
@@ -204,6 +212,10 @@ def register(subparsers) -> None:
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="use the Dask cluster of this scheduler (e.g. tcp://host:8786); "
                         "its workers must see the bags and --out at the same paths")
+    p.add_argument("--table-store", metavar="DIR",
+                   help="keep the fast path's tables in DIR (seen by every worker), one file "
+                        "per parameter set, built once for all the bags (default: the params "
+                        "file's table_store; none)")
     p.add_argument("--format", choices=("csv", "parquet"), default="csv",
                    help="table format (default csv)")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,

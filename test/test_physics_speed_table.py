@@ -156,6 +156,52 @@ def test_fast_path_through_the_veering_of_the_axial_mode():
     assert answered >= 170, len(refused)
 
 
+def test_fast_path_through_critical_damping():
+    """The full model's damping ratio of a mode jumps where the mode becomes overdamped
+    (the definition changes from a complex pair's to a real root's) and where an
+    overdamped mode's real roots exchange their match to it.  The table splits there
+    (located by bisection to a few ulp), follows the overdamped side in sqrt(|V - V_c|)
+    (its roots separate as that), and leaves only 1e-9 either side to the direct
+    computation: everything else answers within 1e-9, with the same verdicts."""
+    from cable_buoy_ros.physics.speed_table import CRITICAL_GAP, _Piece, _Uncertified
+
+    settings = AnalysisSettings(model="full")
+    table = SpeedTable(TABLE1, settings)
+    # Table 1: two modes become overdamped at 0.2848 and 0.2934 m/s; in-plane mode 2's
+    # real roots exchange at 0.8305 m/s, and mode 4 becomes overdamped at 0.9232 m/s
+    indices = [table.base_index(0.29), table.base_index(0.85)]
+    table.build([0.29, 0.85])
+    pieces = [piece for index in indices for piece in table._built[index]]
+    origins = sorted({p.origin for p in pieces if isinstance(p, _Piece) and p.origin})
+    gaps = [(p.lower, p.upper) for p in pieces if isinstance(p, _Uncertified)]
+    assert len(origins) == 3 and len(gaps) == 4, (origins, gaps)
+    for low, high in gaps:                      # all that is left to the direct computation
+        assert high - low <= 2.5 * CRITICAL_GAP * high
+    middles = [0.5 * (low + high) for low, high in gaps]
+    for origin in origins:
+        assert any(abs(origin - middle) <= CRITICAL_GAP * origin for middle in middles)
+    ratios = [analyze(TABLE1, speed, 0.0, settings).in_plane_damping_ratio
+              for speed in (middles[0] * (1 - 1e-6), middles[0] * (1 + 1e-6))]
+    assert np.any((ratios[0] < 1.0) & (ratios[1] >= 1.0))      # a crossing, upwards
+    steps = np.geomspace(2 * CRITICAL_GAP, 1e-2, 12)
+    speeds = [middle * (1.0 + sign * step) for middle in middles for sign in (-1, 1)
+              for step in steps]
+    rng = np.random.default_rng(11)
+    speeds += [float(v) for index in indices
+               for v in rng.uniform(*table.base_pieces[index], 25)]
+    worst, refused = {}, []
+    for speed in speeds:
+        fast, direct = table.analyze(speed, 0.0), analyze(TABLE1, speed, 0.0, settings)
+        if fast is None:
+            refused.append(speed)
+            continue
+        for name, error in _errors(fast, direct).items():
+            worst[name] = max(worst.get(name, 0.0), error)
+    assert max(worst.values()) <= 1e-9, worst
+    # declined only near band edges (the margins of the screen), never around the steps
+    assert len(refused) <= 0.05 * len(speeds), refused
+
+
 def _with_in_plane_hz(sample, change):
     from cable_buoy_ros.physics import speed_table
     return speed_table._Sample(sample.speed, sample.equilibrium, sample.modal,

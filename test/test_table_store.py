@@ -60,7 +60,8 @@ def _assert_same_answers(built: SpeedTable, kept: SpeedTable, speeds) -> int:
 
 @pytest.mark.parametrize("system, settings, speeds", [
     (TABLE1, VT, [0.3, 1.1]),
-    (TABLE1, AnalysisSettings(model="full", mode_count=4), [0.6]),
+    # two modes become overdamped on this piece: square-root pieces and their gaps
+    (TABLE1, AnalysisSettings(model="full"), [0.29]),
     (NEAR_LAYDOWN, AnalysisSettings(model="taut", mode_count=4), [0.79]),
 ])
 def test_a_table_kept_as_arrays_answers_bit_for_bit_as_built(system, settings, speeds):
@@ -78,6 +79,10 @@ def test_a_table_kept_as_arrays_answers_bit_for_bit_as_built(system, settings, s
     assert answered >= 100 * len(speeds)
     if system is NEAR_LAYDOWN:       # the uncertified sliver is kept as such
         assert 0.0 < kept.uncertified_width <= 16 * MIN_WIDTH
+    origins = [[p.origin for pieces in t._built.values() for p in pieces
+                if getattr(p, "origin", None)] for t in (built, kept)]
+    assert origins[0] == origins[1]
+    assert len(set(origins[0])) == (2 if settings.model == "full" else 0)
 
 
 def test_arrays_that_are_not_a_table_are_refused():

@@ -32,6 +32,17 @@ Certification, per piece, when it is built:
 * a piece that fails is halved, down to ``MIN_WIDTH``; below that it is left
   to the direct computation.
 
+The full model's damping ratios jump where they are defined differently on either side
+(:func:`.full.full_modes`): where a mode becomes overdamped (from a complex pair's
+``-Re s / |s|`` to a real root's ratio with the undamped frequency) and where an
+overdamped mode's two real roots exchange their match to it.  A piece whose nodes show a
+ratio crossing 1 is split at the crossing (bisection of the direct computation to a few
+units in the last place); the overdamped side, where the pair of real roots separates as
+``sqrt(|V - V_c|)``, is fitted in that variable (``_Piece.origin``), in which it is
+smooth.  A piece still failing at ``JUMP_SEARCH_WIDTH`` is searched for a step of its
+ratios the same way and split there.  Only ``CRITICAL_GAP`` (1e-9, relative) either side
+of such a speed is left to the direct computation.
+
 Pieces never straddle a speed where the direct computation changes its
 structure: the mode count it solves (:data:`.analysis.SOLVED_MODE_LEVELS`),
 found by scanning and bisection.  The fast answer is refused (None: the
@@ -91,6 +102,17 @@ rounding."""
 BUILD_TOLERANCE = 1e-10
 """What the check points must meet: a tenth of TOLERANCE, for the speeds between them."""
 
+JUMP_SEARCH_WIDTH = 4 * MIN_WIDTH
+"""A piece this narrow that still fails is searched for a step of its damping ratios
+(:func:`_damping_step`) before it is halved again: a step is left to the direct
+computation within CRITICAL_GAP of it, not over MIN_WIDTH."""
+
+_STEP_SIZE = 1e-6       # a relative change of a damping ratio over a few ulp that is a step
+
+CRITICAL_GAP = 1e-9
+"""Relative distance from a critical-damping speed within which the fast path declines
+(and beyond which a square-root piece starts: see :func:`_critical_speed`)."""
+
 DECISION_MARGIN = 1e-8
 """Relative distance from a band edge (or tie) below which the fast path declines to decide
 (raised to ten times a piece's measured rounding where that is larger; a piece whose check
@@ -102,7 +124,7 @@ after this many currents of its parameter set, and each piece of it is built onc
 many currents more have fallen in it, then answers them (the ski-rental rule).  Starting a
 table costs about 50 direct updates (its scan for the mode-count levels), a piece 21 when
 it certifies at once, several hundred where the full model's damping ratios jump and it is
-halved (230 on average over the 17 base pieces of 0-2.2 m/s for Table 1).  A piece that
+split (230 on average over the 17 base pieces of 0-2.2 m/s for Table 1).  A piece that
 gets exactly this many currents is where the rule does worst against knowing the future:
 (100 + cost) / min(100, cost), 5.8 times the best choice for a 21-update piece, 3.3 for a
 230-update one; a piece with many currents costs what it would have anyway, plus 100
@@ -129,6 +151,7 @@ class _Piece:
     windows: tuple                # 1-based mode numbers screened, per family (in, out)
     margin: float                 # DECISION_MARGIN or more (see the module docstring)
     layout: "_Layout"
+    origin: float | None = None   # a critical-damping speed: the variable is sqrt(|V - origin|)
 
     @property
     def window_lists(self) -> tuple:
@@ -137,6 +160,32 @@ class _Piece:
     def __post_init__(self) -> None:
         object.__setattr__(self, "_window_lists", tuple(w.tolist() for w in self.windows))
         object.__setattr__(self, "has_nan", bool(self.nan_columns.any()))
+        object.__setattr__(self, "_range", _variable_range(self.lower, self.upper, self.origin))
+
+    def x(self, speed: float) -> float:
+        """Where ``speed`` lies on the piece's Chebyshev variable, -1 at lower, 1 at upper."""
+        low, high = self._range
+        u = speed if self.origin is None else math.sqrt(abs(speed - self.origin))
+        return (2.0 * u - low - high) / (high - low)
+
+
+def _variable_range(lower: float, upper: float, origin: float | None) -> tuple[float, float]:
+    """The piece's variable at its ends: the speed, or sqrt(|V - origin|)."""
+    if origin is None:
+        return lower, upper
+    return math.sqrt(abs(lower - origin)), math.sqrt(abs(upper - origin))
+
+
+@dataclass(frozen=True)
+class _Crossing:
+    """Two neighbouring nodes of a piece between which a damping ratio crosses critical
+    damping: ``underdamped`` the speed where it is below 1, ``overdamped`` where it is 1
+    or above."""
+
+    family: int
+    mode: int
+    underdamped: float
+    overdamped: float
 
 
 @dataclass(frozen=True)
@@ -219,23 +268,24 @@ class SpeedTable:
         process (``numpy.savez``); the parameter set is not included, the caller keys the
         arrays by it."""
         arrays = {"domain": np.array([self.top_speed, *self.breakpoints])}
-        pieces = []            # (base index, lower, upper, certified, margin, points, published)
+        pieces = []   # (base index, lower, upper, certified, margin, points, published, origin)
         for index, built in sorted(self._built.items()):
             for piece in built:
                 k = len(pieces)
                 if isinstance(piece, _Uncertified):
-                    pieces.append((index, piece.lower, piece.upper, 0, 0.0, 0, 0))
+                    pieces.append((index, piece.lower, piece.upper, 0, 0.0, 0, 0, math.nan))
                     continue
                 layout = piece.layout
                 pieces.append((index, piece.lower, piece.upper, 1, piece.margin,
-                               len(layout.arc_length), layout.published))
+                               len(layout.arc_length), layout.published,
+                               math.nan if piece.origin is None else piece.origin))
                 arrays[f"{k}.coefficients"] = piece.coefficients
                 arrays[f"{k}.nan_columns"] = piece.nan_columns
                 arrays[f"{k}.in_plane_window"] = piece.windows[0]
                 arrays[f"{k}.out_of_plane_window"] = piece.windows[1]
                 arrays[f"{k}.shape_widths"] = np.array(layout.shape_widths)
                 arrays[f"{k}.arc_length"] = layout.arc_length
-        arrays["pieces"] = np.array(pieces, dtype=float).reshape(-1, 7)
+        arrays["pieces"] = np.array(pieces, dtype=float).reshape(-1, 8)
         return arrays
 
     @classmethod
@@ -255,7 +305,7 @@ class SpeedTable:
             table._start(system, settings, float(domain[0]), domain[1:].tolist())
             rows = np.asarray(arrays["pieces"], dtype=float)
             built: dict[int, list] = {}
-            for k, (index, lower, upper, certified, margin, points, published) in \
+            for k, (index, lower, upper, certified, margin, points, published, origin) in \
                     enumerate(rows.tolist()):
                 if not certified:
                     piece = _Uncertified(lower, upper)
@@ -273,7 +323,7 @@ class SpeedTable:
                         raise ValueError(f"piece {k} is misshapen")
                     coefficients.flags.writeable = False
                     piece = _Piece(lower, upper, coefficients, nan_columns, windows, margin,
-                                   layout)
+                                   layout, None if math.isnan(origin) else origin)
                 built.setdefault(int(index), []).append(piece)
         except (KeyError, IndexError, TypeError) as exc:
             raise ValueError(f"not a speed table's arrays: {type(exc).__name__}: {exc}") \
@@ -320,17 +370,33 @@ class SpeedTable:
             return
         low, high = self.base_pieces[index]
         pieces = []
-        pending = [(low, high)]
+        pending = [(low, high, None)]
         while pending:
-            low, high = pending.pop()
-            piece = _fit(self.system, self.settings, low, high)
-            if piece is not None:
+            low, high, origin = pending.pop()
+            piece = _fit(self.system, self.settings, low, high, origin)
+            if isinstance(piece, _Piece):
                 pieces.append(piece)
+            elif isinstance(piece, _Crossing) and origin is None:
+                critical = _critical_speed(self.system, self.settings, piece)
+                below, above = critical * (1.0 - CRITICAL_GAP), critical * (1.0 + CRITICAL_GAP)
+                pieces.append(_Uncertified(below, above))
+                # the overdamped side in the variable sqrt(|V - critical|)
+                upwards = piece.overdamped > piece.underdamped
+                pending += [(above, high, critical if upwards else None),
+                            (low, below, None if upwards else critical)]
             elif high - low <= MIN_WIDTH:
                 pieces.append(_Uncertified(low, high))
             else:
-                middle = 0.5 * (low + high)
-                pending += [(middle, high), (low, middle)]
+                jump = None
+                if high - low <= JUMP_SEARCH_WIDTH:
+                    jump = _damping_step(self.system, self.settings, low, high)
+                if jump is not None:
+                    below, above = jump[0] * (1.0 - CRITICAL_GAP), jump[1] * (1.0 + CRITICAL_GAP)
+                    pieces.append(_Uncertified(below, above))
+                    pending += [(above, high, origin), (low, below, origin)]
+                else:
+                    middle = 0.5 * (low + high)
+                    pending += [(middle, high, origin), (low, middle, origin)]
         pieces.sort(key=lambda p: p.lower)
         self._piece_lowers[index] = [p.lower for p in pieces]
         self._built[index] = pieces
@@ -599,8 +665,13 @@ _FIT = 2.0 / NODES * _chebyshev(_NODE_X).T
 _FIT[0] *= 0.5
 
 
-def _speeds(low, high, x):
-    return low + (high - low) * 0.5 * (np.asarray(x) + 1.0)
+def _speeds(low, high, x, origin=None):
+    """Speeds at ``x`` on a piece's variable (see :meth:`_Piece.x`)."""
+    start, stop = _variable_range(low, high, origin)
+    u = start + (stop - start) * 0.5 * (np.asarray(x) + 1.0)
+    if origin is None:
+        return u
+    return origin + u * u if low >= origin else origin - u * u
 
 
 def _aligned(samples):
@@ -618,8 +689,10 @@ def _aligned(samples):
     return aligned
 
 
-def _fit(system, settings, low, high) -> _Piece | None:
-    """The certified piece on [low, high], or None if it misses the tolerance.
+def _fit(system, settings, low, high, origin=None) -> _Piece | _Crossing | None:
+    """The certified piece on [low, high] (in the variable sqrt(|V - origin|) with an
+    ``origin``), or where a damping ratio crosses critical damping between its nodes, or
+    None if it misses the tolerance.
 
     The direct computation's rounding is measured (at the probes) only when the check
     points miss BUILD_TOLERANCE without it; a piece whose check points miss by far more
@@ -627,16 +700,17 @@ def _fit(system, settings, low, high) -> _Piece | None:
     between its nodes fails on them alone: most pieces pass or fail on 21 direct updates
     or fewer instead of 26.
     """
-    node_speeds = _speeds(low, high, _NODE_X).tolist()
-    check_speeds = _speeds(low, high, CHECK_POINTS).tolist()
+    node_speeds = _speeds(low, high, _NODE_X, origin).tolist()
+    check_speeds = _speeds(low, high, CHECK_POINTS, origin).tolist()
     middle = 0.5 * (low + high)
     count = 0 if settings.model == "taut" else _solved_count(system, settings, middle)
     needed = max(_needed_modes(system, settings, speed) for speed in (low, middle, high))
     needed = max(needed, settings.mode_count)
     try:
         samples = [_sample(system, settings, speed, count, needed) for speed in node_speeds]
-        if _damping_jumps(samples):
-            return None
+        jump = _damping_jump(samples)
+        if jump is not None:
+            return jump or None
         samples += [_sample(system, settings, speed, count, needed) for speed in check_speeds]
     except InfeasibleSystemError:
         return None
@@ -686,31 +760,85 @@ def _fit(system, settings, low, high) -> _Piece | None:
     relative = window_rounding / np.maximum(np.abs(windows_hz).min(axis=0), 1e-300)
     margin = max(DECISION_MARGIN, 10.0 * float(relative.max(initial=0.0)))
     coefficients.flags.writeable = False
-    return _Piece(low, high, coefficients, nan_columns, windows, margin, layout)
+    return _Piece(low, high, coefficients, nan_columns, windows, margin, layout, origin)
 
 
-def _damping_jumps(samples) -> bool:
-    """Whether a published damping ratio is NaN at some samples and not at others, or
-    crosses critical damping between them: below 1 at some, 1 or above at others.  Its
-    definition changes there (:func:`.full.full_modes`: from a complex pair's to a real
-    root's, with the undamped frequency) and so it jumps: no interpolant can follow."""
+def _damping_jump(samples) -> _Crossing | bool | None:
+    """Where a published damping ratio jumps between the samples: a :class:`_Crossing`
+    where one crosses critical damping (below 1 at one node, 1 or above at the next: its
+    definition changes there, :func:`.full.full_modes`, from a complex pair's to a real
+    root's with the undamped frequency); False where one is NaN at some samples and not at
+    others; None where none jumps."""
+    order = np.argsort([sample.speed for sample in samples])
+    speeds = np.array([samples[i].speed for i in order])
     for family in (0, 1):
-        ratios = np.array([sample.damping[family] for sample in samples])
+        ratios = np.array([samples[i].damping[family] for i in order])
         missing = np.isnan(ratios)
         if np.any(missing.any(axis=0) & ~missing.all(axis=0)):
-            return True
+            return False
         with np.errstate(invalid="ignore"):
             over = ratios >= 1.0
-        if np.any(over.any(axis=0) & ~over.all(axis=0)):
-            return True
-    return False
+        for mode in np.flatnonzero(over.any(axis=0) & ~over.all(axis=0)):
+            k = int(np.flatnonzero(over[1:, mode] != over[:-1, mode])[0])
+            under_first = not over[k, mode]
+            return _Crossing(family, int(mode),
+                             float(speeds[k] if under_first else speeds[k + 1]),
+                             float(speeds[k + 1] if under_first else speeds[k]))
+    return None
+
+
+def _damping_step(system, settings, low, high) -> tuple[float, float] | None:
+    """Two speeds a few units in the last place apart between which the damping ratios
+    jump, if they do on [low, high]: bisection towards the larger change of the ratios (an
+    overdamped mode's ratio steps where its real roots exchange their match to it,
+    :func:`.full.full_modes`).  None where the ratios are NaN or change smoothly."""
+    count = _solved_count(system, settings, 0.5 * (low + high))
+    needed = max(settings.mode_count, max(_needed_modes(system, settings, speed)
+                                          for speed in (low, high)))
+
+    def ratios(speed):
+        return np.concatenate(_sample(system, settings, speed, count, needed).damping)
+
+    at_low, at_high = ratios(low), ratios(high)
+    if np.isnan(at_low).any() or np.isnan(at_high).any():
+        return None
+    while high - low > 4.0 * math.ulp(high):
+        middle = 0.5 * (low + high)
+        at_middle = ratios(middle)
+        if np.isnan(at_middle).any():
+            return None
+        if np.max(np.abs(at_middle - at_low)) > np.max(np.abs(at_high - at_middle)):
+            high, at_high = middle, at_middle
+        else:
+            low, at_low = middle, at_middle
+    step = np.abs(at_high - at_low) / np.maximum(np.abs(at_low), 1e-6)
+    return (low, high) if np.max(step) > _STEP_SIZE else None
+
+
+def _critical_speed(system, settings, crossing: _Crossing) -> float:
+    """The speed where the crossing's damping ratio reaches critical damping, to a few
+    units in the last place (bisection on the direct computation): the first overdamped
+    speed found."""
+    under, over = crossing.underdamped, crossing.overdamped
+    count = _solved_count(system, settings, 0.5 * (under + over))
+    needed = max(settings.mode_count, max(_needed_modes(system, settings, speed)
+                                          for speed in (under, over)))
+    while abs(over - under) > 4.0 * math.ulp(over):
+        middle = 0.5 * (under + over)
+        ratio = _sample(system, settings, middle, count, needed).damping[crossing.family][
+            crossing.mode]
+        if ratio >= 1.0:
+            over = middle
+        else:
+            under = middle
+    return over
 
 
 # ------------------------------------------------------------------ answering
 def _evaluate(system, settings, piece, current_east, current_north, speed):
     """The analysis at ``speed`` from ``piece``, or None where a decision is too close."""
     at = piece.layout.slices
-    x = (2.0 * speed - piece.lower - piece.upper) / (piece.upper - piece.lower)
+    x = piece.x(speed)
     values = np.dot(np.cos(_ORDERS * math.acos(min(max(x, -1.0), 1.0))), piece.coefficients)
     if piece.has_nan:
         values[piece.nan_columns] = np.nan

@@ -58,6 +58,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import functools
 import gc
 import io
 import math
@@ -413,8 +414,17 @@ _g = "%.10g".__mod__   # a float's CSV text; bound, so a row's numbers cost no P
 
 
 def _utc_text(now_ns: int) -> str:
-    return (datetime.fromtimestamp(now_ns // _NS, tz=timezone.utc).strftime("%Y-%m-%dT%H:%M:%S")
-            + f".{now_ns % _NS // 1_000_000:03d}Z")
+    seconds, fraction = divmod(now_ns, _NS)
+    day, second = divmod(seconds, 86_400)
+    minutes, second = divmod(second, 60)
+    return (f"{_utc_date(day)}T{minutes // 60:02d}:{minutes % 60:02d}:{second:02d}"
+            f".{fraction // 1_000_000:03d}Z")
+
+
+@functools.lru_cache(maxsize=4)
+def _utc_date(day: int) -> str:
+    """The UTC date of day ``day`` since the epoch (a row's date changes once a day)."""
+    return datetime.fromtimestamp(day * 86_400, tz=timezone.utc).strftime("%Y-%m-%d")
 
 
 class _CsvSink:

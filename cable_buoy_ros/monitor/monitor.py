@@ -563,6 +563,8 @@ class Monitor:
         self._configuration_text: tuple | None = None
         self._analysis_text: tuple | None = None
         self._trigger_description: tuple | None = None
+        self._headline_kept: tuple | None = None    # see _headline
+        self._strumming_kept: tuple | None = None
         self.include_status_values = True
         """False: the diagnostics published carry level and message but no key/values (a
         CSV-only replay counts them and never encodes them; the message and level decide
@@ -945,10 +947,34 @@ class Monitor:
         (``viv.warn_strumming``; with ``viv.warn_multi_mode`` they are lock-in warnings)."""
         if not self.warn_strumming or self.warn_multi_mode or self._analysis is None:
             return ()
-        return tuple(a for a in self._analysis.shedding if a.classification == "multi_mode")
+        cached = self._strumming_kept             # per analysis: level() asks per CSV row
+        if cached is None or cached[0] is not self._analysis:
+            cached = self._strumming_kept = (self._analysis, tuple(
+                a for a in self._analysis.shedding if a.classification == "multi_mode"))
+        return cached[1]
 
     def _headline(self, now_ns: int) -> tuple[Level, str]:
-        """Level and one-line message of the status at ``now_ns``."""
+        """Level and one-line message of the status at ``now_ns``.
+
+        Every decision makes one (the deadband's and the timer's too) and it rarely
+        changes: unless the status is stale (its age is in the message), it is kept until
+        an error, the VIV state, the analysis or the options change (values, and the
+        identity of the objects, which are replaced, never mutated)."""
+        if self.is_stale(now_ns):
+            return self._make_headline(now_ns)
+        viv = self._viv
+        values = (self._current_error, self._parameter_error, self._analysis_error,
+                  viv.active, viv.quiet_count)
+        objects = (self._analysis, viv.triggers, self._options)
+        cached = self._headline_kept
+        if cached is not None and cached[0] == values and all(
+                a is b for a, b in zip(cached[1], objects)):
+            return cached[2]
+        headline = self._make_headline(now_ns)
+        self._headline_kept = (values, objects, headline)
+        return headline
+
+    def _make_headline(self, now_ns: int) -> tuple[Level, str]:
         conditions: list[tuple[Level, str]] = []
         if self._received_ns is None:
             conditions.append((Level.STALE, "no current received yet"))

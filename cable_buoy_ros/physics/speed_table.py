@@ -345,8 +345,9 @@ class SpeedTable:
             raise ValueError("the tables are of different parameter sets or domains")
         taken = [index for index in other._built if index not in self._built]
         for index in taken:
-            self._built[index] = other._built[index]
+            # the lowers first, as build_piece: a reader that finds the piece finds them
             self._piece_lowers[index] = other._piece_lowers[index]
+            self._built[index] = other._built[index]
         return len(taken)
 
     # ----------------------------------------------------------------- building

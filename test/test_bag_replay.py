@@ -482,10 +482,12 @@ def _worst_csv_difference(path_a: Path, path_b: Path) -> float:
 
 
 def test_a_kept_table_spares_the_next_replay_its_building(bags, tmp_path, monkeypatch):
-    """With ``table_store`` a replay keeps the pieces it built; the next replay of the
-    record starts from them: no table started, no piece built, no direct computation more
-    than the first made, and its CSV is the first's within the fast path's 1e-9."""
-    from cable_buoy_ros.physics import SpeedTable, analysis, speed_table
+    """With ``table_store`` a replay keeps the pieces it built, and the currents it met on
+    the others; the next replay of the record starts from them: no table started, no
+    piece built again, only those whose currents of both runs now pay for them
+    (PIECE_AFTER), no more direct computations than the first, and its CSV is the
+    first's within the fast path's 1e-9."""
+    from cable_buoy_ros.physics import PIECE_AFTER, SpeedTable, analysis, speed_table
 
     counts = {}
 
@@ -499,19 +501,31 @@ def test_a_kept_table_spares_the_next_replay_its_building(bags, tmp_path, monkey
     monkeypatch.setattr(replay_module.physics, "analyze", analysis.analyze)
     monkeypatch.setattr(speed_table, "_sample", counted("samples", speed_table._sample))
     monkeypatch.setattr(SpeedTable, "__init__", counted("tables", SpeedTable.__init__))
+    build_piece = SpeedTable.build_piece
+
+    def counted_build(table, index):
+        counts["pieces"] += not table.is_built(index)
+        return build_piece(table, index)
+
+    monkeypatch.setattr(SpeedTable, "build_piece", counted_build)
     config = config_from_params_file(PARAMS)
     config.parameters["modes.model"] = "variable_tension"
     config.options["table_store"] = str(tmp_path / "tables")
-    runs = []
+    runs, met = [], []
     for name in ("first.csv", "second.csv"):
-        counts.update(direct=0, samples=0, tables=0)
+        counts.update(direct=0, samples=0, tables=0, pieces=0)
         result = replay_bag(bags["mcap"], None, config, csv_path=tmp_path / name)
         runs.append((dict(counts), result))
+        met.append([count for path in sorted((tmp_path / "tables").glob("*.npz"))
+                    for _, count in np.load(path)["currents_met"]])
     (first, first_result), (second, second_result) = runs
     # the record's three parameter sets each started a table and built what paid
-    assert first["tables"] == 3 and first["samples"] >= 3 * 16
+    assert first["tables"] == 3 and first["pieces"] >= 3
     assert len(list((tmp_path / "tables").glob("*.npz"))) == 3
-    assert second["tables"] == second["samples"] == 0
+    # the same record again: a piece met by half of PIECE_AFTER or more is due now
+    assert second["tables"] == 0
+    assert second["pieces"] == sum(count >= PIECE_AFTER / 2 for count in met[0]) >= 1
+    assert sorted(met[1]) == sorted(2 * count for count in met[0] if count < PIECE_AFTER / 2)
     assert second["direct"] <= first["direct"]
     assert first_result.outcomes == second_result.outcomes
     assert second_result.table_store_problems == []

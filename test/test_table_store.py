@@ -115,6 +115,10 @@ def test_the_store_keeps_tables_and_gathers_the_pieces_of_several_writers(tmp_pa
     first, second = SpeedTable(TABLE1, VT), SpeedTable(TABLE1, VT)
     first.build([0.3])
     second.build([1.1])
+    # currents met on pieces not built (TableOnDemand's count): the larger count is kept
+    rare, other = first.base_index(2.0), first.base_index(2.4)
+    first.currents_met = {rare: 30, second.base_index(1.1): 50}
+    second.currents_met = {rare: 40, other: 7}
     path = store.save(first)
     assert path == store.path(TABLE1, VT) and path.is_file()
     umask = os.umask(0)
@@ -124,6 +128,7 @@ def test_the_store_keeps_tables_and_gathers_the_pieces_of_several_writers(tmp_pa
     store.save(second)
     kept = store.load(TABLE1, VT)
     assert kept.built_count == 2 and second.built_count == 2
+    assert kept.currents_met == {rare: 40, other: 7}      # the built piece's count dropped
     _assert_same_answers(first, kept, np.linspace(0.25, 0.5, 50))
     assert kept.merge(first) == 0 and first.merge(kept) == 1     # taken once
     _assert_same_answers(second, first, np.linspace(1.0, 1.25, 50))

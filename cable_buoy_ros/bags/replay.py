@@ -231,7 +231,7 @@ since (at a parameter change and at the end of the replay).  A call with the sam
         self._ready: dict[tuple[float, float], Any] = {}
         self._demand: physics.TableOnDemand | None = None
         self._store = store
-        self._kept_count = 0     # base pieces of the table in use already in the store
+        self._kept: tuple = (0, {})   # what the store has of the table in use (see keep)
 
     def prepare(self, system, settings, currents: list[tuple[float, float]]) -> None:
         if self._for is None or system != self._for[0] or settings != self._for[1]:
@@ -240,7 +240,7 @@ since (at a parameter change and at the end of the replay).  A call with the sam
             stored = None
             if self._store is not None and settings.model != "taut":
                 stored = self._store.load(system, settings)
-            self._kept_count = 0 if stored is None else stored.built_count
+            self._kept = (0, {}) if stored is None else _kept_state(stored)
             self._demand = physics.TableOnDemand(system, settings, stored)
         self._for = (system, settings)
         self._ready = {}
@@ -259,12 +259,13 @@ since (at a parameter change and at the end of the replay).  A call with the sam
         return list(self._store.problems) if self._store is not None else []
 
     def keep(self) -> None:
-        """Store the table in use if it has pieces the store has not (with a store)."""
+        """Store the table in use if it has pieces, or counts of currents met, the store
+        has not (with a store)."""
         table = self.table
         if self._store is not None and table is not None and \
-                table.built_count > self._kept_count:
+                _kept_state(table) != self._kept:
             self._store.save(table)
-            self._kept_count = table.built_count
+            self._kept = _kept_state(table)
 
     @property
     def table(self) -> physics.SpeedTable | None:
@@ -278,6 +279,10 @@ since (at a parameter change and at the end of the replay).  A call with the sam
             if found is not None:
                 return found
         return physics.analyze(system, east, north, settings)
+
+
+def _kept_state(table: physics.SpeedTable) -> tuple:
+    return table.built_count, dict(table.currents_met)
 
 
 def _table_store(options) -> TableStore | None:

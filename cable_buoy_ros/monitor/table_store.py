@@ -11,7 +11,10 @@ directory (:meth:`SpeedTable.to_arrays`, no pickles), named by a digest of
   versions,
 
 so a table is only ever used for the parameter set and code it was certified with; any
-change of either simply finds no file.  Pieces depend on the parameter set alone, so a
+change of either simply finds no file.  The file keeps the counts of currents met on the
+pieces not built too (:attr:`SpeedTable.currents_met`), so :class:`TableOnDemand`'s rule
+adds up across the runs: a piece met by few currents in each of many bags is built once
+enough have met it in all.  Pieces depend on the parameter set alone, so a
 loaded table answers as the one that was built.  :meth:`TableStore.save` merges what the
 file has (another process may have added pieces meanwhile) and replaces it atomically:
 readers see the old file or the new one, never part of one.  A file that cannot be read
@@ -111,7 +114,8 @@ class TableStore:
         stored = self.load(table.system, table.settings)
         if stored is not None:
             table.merge(stored)
-            if table.built_count == stored.built_count:
+            if table.built_count == stored.built_count and \
+                    table.currents_met == stored.currents_met:
                 return path                                     # nothing new to keep
         try:
             with tempfile.NamedTemporaryFile(dir=self.directory, prefix=f".{path.stem}.",

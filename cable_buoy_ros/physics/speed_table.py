@@ -260,6 +260,9 @@ class SpeedTable:
         self._lowers = [low for low, _ in self.base_pieces]
         self._built: dict[int, list] = {}
         self._piece_lowers: dict[int, list] = {}
+        self.currents_met: dict[int, int] = {}
+        """Currents met per base piece not built (:class:`TableOnDemand`'s count, kept with
+        the table so that it adds up across the runs that keep it)."""
 
     # ------------------------------------------------------------ as arrays
     def to_arrays(self) -> dict[str, np.ndarray]:
@@ -286,6 +289,7 @@ class SpeedTable:
                 arrays[f"{k}.shape_widths"] = np.array(layout.shape_widths)
                 arrays[f"{k}.arc_length"] = layout.arc_length
         arrays["pieces"] = np.array(pieces, dtype=float).reshape(-1, 8)
+        arrays["currents_met"] = np.array(sorted(self.currents_met.items()), dtype=np.int64).reshape(-1, 2)
         return arrays
 
     @classmethod
@@ -328,18 +332,25 @@ class SpeedTable:
         except (KeyError, IndexError, TypeError) as exc:
             raise ValueError(f"not a speed table's arrays: {type(exc).__name__}: {exc}") \
                 from None
+        try:
+            met = np.asarray(arrays["currents_met"], dtype=np.int64).reshape(-1, 2).tolist()
+        except (KeyError, ValueError, TypeError) as exc:
+            raise ValueError(f"not a speed table's arrays: {type(exc).__name__}: {exc}") \
+                from None
         for index, pieces in built.items():
             if not 0 <= index < len(table.base_pieces):
                 raise ValueError(f"base piece {index} is outside the table")
             pieces.sort(key=lambda p: p.lower)
             table._built[index] = pieces
             table._piece_lowers[index] = [p.lower for p in pieces]
+        table.currents_met = {index: count for index, count in met if index not in table._built}
         return table
 
     def merge(self, other: "SpeedTable") -> int:
         """Take the base pieces ``other`` (a table of the same parameter set, over the same
         domain) has built and this one has not; returns how many.  A piece depends on the
-        parameter set alone, so either table's is the same."""
+        parameter set alone, so either table's is the same.  Of the two counts of currents
+        met on a piece not built, the larger is kept (they may count the same currents)."""
         if (other.system, other.settings) != (self.system, self.settings) or \
                 other.base_pieces != self.base_pieces:
             raise ValueError("the tables are of different parameter sets or domains")
@@ -348,6 +359,11 @@ class SpeedTable:
             # the lowers first, as build_piece: a reader that finds the piece finds them
             self._piece_lowers[index] = other._piece_lowers[index]
             self._built[index] = other._built[index]
+        for index, count in other.currents_met.items():
+            if index not in self._built:
+                self.currents_met[index] = max(count, self.currents_met.get(index, 0))
+        for index in taken:
+            self.currents_met.pop(index, None)
         return len(taken)
 
     # ----------------------------------------------------------------- building
@@ -476,7 +492,6 @@ class TableOnDemand:
         self.table: SpeedTable | None = table
         """The table (None before :data:`PIECE_AFTER` currents, and for taut)."""
         self._seen = 0
-        self._met: dict[int, int] = {}      # currents per base piece not yet built
 
     def demand(self, speeds) -> SpeedTable | None:
         """Count ``speeds`` [m/s]; start the table and build the pieces now due.
@@ -490,14 +505,16 @@ class TableOnDemand:
         if (self.table is None and self.settings.model != "taut"
                 and self._seen >= PIECE_AFTER):
             self.table = SpeedTable(self.system, self.settings)
-        table, met = self.table, self._met
+        table = self.table
         if table is not None:
+            met = table.currents_met
             for speed in speeds:
                 index = table.base_index(speed)
                 if index is not None and not table.is_built(index):
                     met[index] = met.get(index, 0) + 1
                     if met[index] >= PIECE_AFTER:
                         table.build_piece(index)
+                        del met[index]
         return table
 
 

@@ -289,7 +289,8 @@ class SpeedTable:
                 arrays[f"{k}.shape_widths"] = np.array(layout.shape_widths)
                 arrays[f"{k}.arc_length"] = layout.arc_length
         arrays["pieces"] = np.array(pieces, dtype=float).reshape(-1, 8)
-        arrays["currents_met"] = np.array(sorted(self.currents_met.items()), dtype=np.int64).reshape(-1, 2)
+        arrays["currents_met"] = np.array(sorted(self.currents_met.items()),
+                                          dtype=np.int64).reshape(-1, 2)
         return arrays
 
     @classmethod
@@ -395,22 +396,18 @@ class SpeedTable:
                 pieces.append(piece)
             elif isinstance(piece, _Crossing) and origin is None:
                 critical = _critical_speed(self.system, self.settings, piece)
-                below, above = critical * (1.0 - CRITICAL_GAP), critical * (1.0 + CRITICAL_GAP)
-                pieces.append(_Uncertified(below, above))
                 # the overdamped side in the variable sqrt(|V - critical|)
                 upwards = piece.overdamped > piece.underdamped
-                pending += [(above, high, critical if upwards else None),
-                            (low, below, None if upwards else critical)]
+                pending += _split(pieces, low, high, critical, critical,
+                                  (None, critical) if upwards else (critical, None))
             elif high - low <= MIN_WIDTH:
                 pieces.append(_Uncertified(low, high))
             else:
-                jump = None
+                step = None
                 if high - low <= JUMP_SEARCH_WIDTH:
-                    jump = _damping_step(self.system, self.settings, low, high)
-                if jump is not None:
-                    below, above = jump[0] * (1.0 - CRITICAL_GAP), jump[1] * (1.0 + CRITICAL_GAP)
-                    pieces.append(_Uncertified(below, above))
-                    pending += [(above, high, origin), (low, below, origin)]
+                    step = _damping_step(self.system, self.settings, low, high)
+                if step is not None:
+                    pending += _split(pieces, low, high, *step, (origin, origin))
                 else:
                     middle = 0.5 * (low + high)
                     pending += [(middle, high, origin), (low, middle, origin)]
@@ -720,10 +717,7 @@ def _fit(system, settings, low, high, origin=None) -> _Piece | _Crossing | None:
     """
     node_speeds = _speeds(low, high, _NODE_X, origin).tolist()
     check_speeds = _speeds(low, high, CHECK_POINTS, origin).tolist()
-    middle = 0.5 * (low + high)
-    count = 0 if settings.model == "taut" else _solved_count(system, settings, middle)
-    needed = max(_needed_modes(system, settings, speed) for speed in (low, middle, high))
-    needed = max(needed, settings.mode_count)
+    count, needed = _levels(system, settings, low, high)
     try:
         samples = [_sample(system, settings, speed, count, needed) for speed in node_speeds]
         jump = _damping_jump(samples)
@@ -805,14 +799,33 @@ def _damping_jump(samples) -> _Crossing | bool | None:
     return None
 
 
+def _split(pieces: list, low: float, high: float, first: float, last: float,
+           origins: tuple) -> list[tuple]:
+    """[low, high] split around a jump between ``first`` and ``last``: CRITICAL_GAP either
+    side goes to ``pieces`` as uncertified, the pending pieces below and above it (with
+    ``origins``) are returned, in the order build_piece takes them."""
+    below = max(low, first * (1.0 - CRITICAL_GAP))
+    above = min(high, last * (1.0 + CRITICAL_GAP))
+    pieces.append(_Uncertified(below, above))
+    return [(start, stop, origin) for start, stop, origin in
+            ((above, high, origins[1]), (low, below, origins[0])) if stop > start]
+
+
+def _levels(system, settings, low, high) -> tuple[int, int]:
+    """The solved mode count on [low, high] (a piece never straddles a change of it) and the
+    modes the screen needs there, as :func:`_sample` takes them."""
+    middle = 0.5 * (low + high)
+    count = 0 if settings.model == "taut" else _solved_count(system, settings, middle)
+    needed = max(_needed_modes(system, settings, speed) for speed in (low, middle, high))
+    return count, max(needed, settings.mode_count)
+
+
 def _damping_step(system, settings, low, high) -> tuple[float, float] | None:
     """Two speeds a few units in the last place apart between which the damping ratios
     jump, if they do on [low, high]: bisection towards the larger change of the ratios (an
     overdamped mode's ratio steps where its real roots exchange their match to it,
     :func:`.full.full_modes`).  None where the ratios are NaN or change smoothly."""
-    count = _solved_count(system, settings, 0.5 * (low + high))
-    needed = max(settings.mode_count, max(_needed_modes(system, settings, speed)
-                                          for speed in (low, high)))
+    count, needed = _levels(system, settings, low, high)
 
     def ratios(speed):
         return np.concatenate(_sample(system, settings, speed, count, needed).damping)
@@ -838,9 +851,7 @@ def _critical_speed(system, settings, crossing: _Crossing) -> float:
     units in the last place (bisection on the direct computation): the first overdamped
     speed found."""
     under, over = crossing.underdamped, crossing.overdamped
-    count = _solved_count(system, settings, 0.5 * (under + over))
-    needed = max(settings.mode_count, max(_needed_modes(system, settings, speed)
-                                          for speed in (under, over)))
+    count, needed = _levels(system, settings, min(under, over), max(under, over))
     while abs(over - under) > 4.0 * math.ulp(over):
         middle = 0.5 * (under + over)
         ratio = _sample(system, settings, middle, count, needed).damping[crossing.family][

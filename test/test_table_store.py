@@ -136,7 +136,8 @@ def test_the_store_keeps_tables_and_gathers_the_pieces_of_several_writers(tmp_pa
     before = path.stat().st_mtime_ns
     store.save(kept)
     assert path.stat().st_mtime_ns == before
-    assert sorted(p.name for p in store.directory.iterdir()) == [path.name]   # no partials
+    assert sorted(p.name for p in store.directory.iterdir()) == sorted([   # no partials
+        path.name, path.with_suffix(".lock").name])
     assert store.problems == []
     with pytest.raises(ValueError, match="different"):
         kept.merge(SpeedTable(TABLE1, replace(VT, mode_count=7)))
@@ -152,6 +153,23 @@ def test_a_damaged_file_is_reported_and_replaced(tmp_path):
     assert len(store.problems) == 1 and str(path) in store.problems[0]
     assert store.save(table) == path
     assert store.load(TABLE1, VT).built_count == 1
+
+
+def test_whatever_is_at_a_tables_path_is_reported_and_replaced(tmp_path):
+    store = TableStore(tmp_path)
+    table = SpeedTable(TABLE1, VT)
+    table.build([0.5])
+    path = store.path(TABLE1, VT)
+    np.save(path.with_suffix(""), np.zeros(3))          # a .npy where the .npz goes
+    path.with_suffix(".npy").rename(path)
+    assert store.load(TABLE1, VT) is None and "unreadable" in store.problems[-1]
+    # a table of another domain (another machine's bisection of the levels): replaced
+    other = SpeedTable.from_arrays(TABLE1, VT, dict(
+        table.to_arrays(), domain=np.array([table.top_speed * (1 - 1e-15),
+                                            *table.breakpoints])))
+    assert store.save(other) == path
+    assert store.save(table) == path and "different" in store.problems[-1]
+    assert store.load(TABLE1, VT).top_speed == table.top_speed
 
 
 def test_a_store_that_cannot_be_made_says_so(tmp_path):

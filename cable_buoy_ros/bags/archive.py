@@ -583,6 +583,9 @@ def run_archive(bags: Sequence[str | os.PathLike], out_dir: str | os.PathLike, *
     out_dir.mkdir(parents=True, exist_ok=True)
     if table_store is not None:
         config.options["table_store"] = str(table_store)
+    if config.options.get("table_store"):       # the workers' working directory may differ
+        config.options["table_store"] = os.path.abspath(
+            os.path.expanduser(config.options["table_store"]))
     jobs = _jobs(bags, out_dir, fmt, params_sha)
     result = ArchiveResult()
     rows: dict[int, dict] = {}

@@ -7,8 +7,8 @@ fleet's archive and every replay of one record would otherwise build it again.
 directory (:meth:`SpeedTable.to_arrays`, no pickles), named by a digest of
 
 * the parameter set (every model input and analysis setting, floats bit-exact), and
-* the code that certified it: the physics package's source files and the numpy and scipy
-  versions,
+* the code that certified it: the physics package's source files, the numpy and scipy
+  versions and the machine's architecture,
 
 so a table is only ever used for the parameter set and code it was certified with; any
 change of either simply finds no file.  The file keeps the counts of currents met on the
@@ -16,18 +16,21 @@ pieces not built too (:attr:`SpeedTable.currents_met`), so :class:`TableOnDemand
 adds up across the runs: a piece met by few currents in each of many bags is built once
 enough have met it in all.  Pieces depend on the parameter set alone, so a
 loaded table answers as the one that was built.  :meth:`TableStore.save` merges what the
-file has (another process may have added pieces meanwhile) and replaces it atomically:
-readers see the old file or the new one, never part of one.  A file that cannot be read
+file has (another process may have added pieces meanwhile), under a lock on a ``.lock``
+file beside it, and replaces it atomically: readers see the old file or the new one,
+never part of one.  Processes that start on one parameter set at the same time may each
+build the same piece before either has stored it; the store spares the ones after.  A file that cannot be read
 is reported (:attr:`TableStore.problems`) and treated as absent; the next save replaces
 it.
 """
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import os
+import platform
 import tempfile
-import zipfile
 from functools import lru_cache
 from pathlib import Path
 
@@ -41,6 +44,10 @@ __all__ = ["TableStore", "table_key", "default_store_directory"]
 
 _SUFFIX = ".npz"
 
+# the process's umask, read once: setting it to read it is not safe with threads running
+_UMASK = os.umask(0)
+os.umask(_UMASK)
+
 
 @lru_cache(maxsize=1)
 def _code_digest() -> str:
@@ -48,7 +55,8 @@ def _code_digest() -> str:
     digest = hashlib.sha256()
     for path in sorted(Path(physics.__file__).parent.glob("*.py")):
         digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
-    digest.update(f"numpy {np.__version__} scipy {scipy.__version__}".encode())
+    digest.update(f"numpy {np.__version__} scipy {scipy.__version__} "
+                  f"{platform.machine()}".encode())
     return digest.hexdigest()
 
 
@@ -102,39 +110,48 @@ class TableStore:
                 return SpeedTable.from_arrays(system, settings, arrays)
         except FileNotFoundError:
             return None
-        except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
-            self.problems.append(f"{path}: unreadable speed table ({exc}), rebuilt")
+        except Exception as exc:  # noqa: BLE001 -- whatever is wrong with it, it is rebuilt
+            self.problems.append(f"{path}: unreadable speed table "
+                                 f"({type(exc).__name__}: {exc}), rebuilt")
             return None
 
     def save(self, table: SpeedTable) -> Path | None:
         """Store ``table``, with the pieces the stored one has that it lacks taken into it
-        (:meth:`SpeedTable.merge`), atomically.  Returns the file, or None if it could not
-        be written (:attr:`problems` says why)."""
+        (:meth:`SpeedTable.merge`), atomically; writers of one file (processes of a cluster,
+        a node) take turns, so none loses another's pieces.  Returns the file, or None if it
+        could not be written (:attr:`problems` says why)."""
         path = self.path(table.system, table.settings)
-        stored = self.load(table.system, table.settings)
-        if stored is not None:
-            table.merge(stored)
-            if table.built_count == stored.built_count and \
-                    table.currents_met == stored.currents_met:
-                return path                                     # nothing new to keep
         try:
-            with tempfile.NamedTemporaryFile(dir=self.directory, prefix=f".{path.stem}.",
-                                             suffix=".partial", delete=False) as handle:
-                partial = Path(handle.name)
-                try:
-                    np.savez(handle, **table.to_arrays())
-                    handle.flush()
-                    os.fsync(handle.fileno())
-                    # readable as a plain open() would make it (the workers of a cluster)
-                    umask = os.umask(0)
-                    os.umask(umask)
-                    os.fchmod(handle.fileno(), 0o666 & ~umask)
-                except BaseException:
-                    handle.close()
-                    partial.unlink(missing_ok=True)
-                    raise
-            os.replace(partial, path)
+            with open(path.with_suffix(".lock"), "a") as lock:
+                fcntl.flock(lock, fcntl.LOCK_EX)        # released when the file is closed
+                return self._save_locked(table, path)
         except OSError as exc:
             self.problems.append(f"{path}: speed table not stored ({exc})")
             return None
+
+    def _save_locked(self, table: SpeedTable, path: Path) -> Path:
+        stored = self.load(table.system, table.settings)
+        if stored is not None:
+            try:
+                table.merge(stored)
+            except ValueError as exc:       # another domain (another machine's bisection)
+                self.problems.append(f"{path}: {exc}; replaced")
+            else:
+                if table.built_count == stored.built_count and \
+                        table.currents_met == stored.currents_met:
+                    return path                                 # nothing new to keep
+        with tempfile.NamedTemporaryFile(dir=self.directory, prefix=f".{path.stem}.",
+                                         suffix=".partial", delete=False) as handle:
+            partial = Path(handle.name)
+        try:
+            with open(partial, "wb") as handle:
+                np.savez(handle, **table.to_arrays())
+                handle.flush()
+                os.fsync(handle.fileno())
+                # readable as a plain open() would make it (the workers of a cluster)
+                os.fchmod(handle.fileno(), 0o666 & ~_UMASK)
+            os.replace(partial, path)
+        except BaseException:
+            partial.unlink(missing_ok=True)
+            raise
         return path

@@ -41,7 +41,8 @@ units in the last place); the overdamped side, where the pair of real roots sepa
 ``sqrt(|V - V_c|)``, is fitted in that variable (``_Piece.origin``), in which it is
 smooth.  A piece still failing at ``JUMP_SEARCH_WIDTH`` is searched for a step of its
 ratios the same way and split there.  Only ``CRITICAL_GAP`` (1e-9, relative) either side
-of such a speed is left to the direct computation.
+of such a speed is left to the direct computation, except where a second crossing falls
+on an overdamped side (one variable per piece): that piece is halved, as any other.
 
 Pieces never straddle a speed where the direct computation changes its
 structure: the mode count it solves (:data:`.analysis.SOLVED_MODE_LEVELS`),
@@ -394,8 +395,8 @@ class SpeedTable:
             piece = _fit(self.system, self.settings, low, high, origin)
             if isinstance(piece, _Piece):
                 pieces.append(piece)
-            elif isinstance(piece, _Crossing) and origin is None:
-                critical = _critical_speed(self.system, self.settings, piece)
+            elif isinstance(piece, _Crossing) and origin is None and (
+                    critical := _critical_speed(self.system, self.settings, piece)):
                 # the overdamped side in the variable sqrt(|V - critical|)
                 upwards = piece.overdamped > piece.underdamped
                 pending += _split(pieces, low, high, critical, critical,
@@ -830,33 +831,39 @@ def _damping_step(system, settings, low, high) -> tuple[float, float] | None:
     def ratios(speed):
         return np.concatenate(_sample(system, settings, speed, count, needed).damping)
 
-    at_low, at_high = ratios(low), ratios(high)
-    if np.isnan(at_low).any() or np.isnan(at_high).any():
-        return None
-    while high - low > 4.0 * math.ulp(high):
-        middle = 0.5 * (low + high)
-        at_middle = ratios(middle)
-        if np.isnan(at_middle).any():
+    try:
+        at_low, at_high = ratios(low), ratios(high)
+        if np.isnan(at_low).any() or np.isnan(at_high).any():
             return None
-        if np.max(np.abs(at_middle - at_low)) > np.max(np.abs(at_high - at_middle)):
-            high, at_high = middle, at_middle
-        else:
-            low, at_low = middle, at_middle
+        while high - low > 4.0 * math.ulp(high):
+            middle = 0.5 * (low + high)
+            at_middle = ratios(middle)
+            if np.isnan(at_middle).any():
+                return None
+            if np.max(np.abs(at_middle - at_low)) > np.max(np.abs(at_high - at_middle)):
+                high, at_high = middle, at_middle
+            else:
+                low, at_low = middle, at_middle
+    except InfeasibleSystemError:
+        return None
     step = np.abs(at_high - at_low) / np.maximum(np.abs(at_low), 1e-6)
     return (low, high) if np.max(step) > _STEP_SIZE else None
 
 
-def _critical_speed(system, settings, crossing: _Crossing) -> float:
+def _critical_speed(system, settings, crossing: _Crossing) -> float | None:
     """The speed where the crossing's damping ratio reaches critical damping, to a few
     units in the last place (bisection on the direct computation): the first overdamped
-    speed found."""
+    speed found (None if a speed between has no equilibrium, which nodes either side of
+    it that have one exclude)."""
     under, over = crossing.underdamped, crossing.overdamped
     count, needed = _levels(system, settings, min(under, over), max(under, over))
     while abs(over - under) > 4.0 * math.ulp(over):
         middle = 0.5 * (under + over)
-        ratio = _sample(system, settings, middle, count, needed).damping[crossing.family][
-            crossing.mode]
-        if ratio >= 1.0:
+        try:
+            sample = _sample(system, settings, middle, count, needed)
+        except InfeasibleSystemError:
+            return None
+        if sample.damping[crossing.family][crossing.mode] >= 1.0:
             over = middle
         else:
             under = middle

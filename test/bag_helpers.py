@@ -23,8 +23,12 @@ TAUT_PARAMS.write_text((REPO / "config" / "table1.yaml").read_text()
                        + '\n/**:\n  ros__parameters:\n    modes.model: "taut"\n')
 
 # The bag subcommands exactly as cable-buoy wires them (bag_cli.register), independent of
-# whatever else cli.py registers.
+# whatever else cli.py registers.  Ctrl-C as from a terminal: a test command started in the
+# background by a shell without job control inherits SIGINT ignored, and Python then never
+# raises KeyboardInterrupt (the Ctrl-C tests send SIGINT).
 CLI_RUNNER = (
+    "import signal\n"
+    "signal.signal(signal.SIGINT, signal.default_int_handler)\n"
     "import argparse, sys\n"
     "from cable_buoy_ros.tools import bag_cli\n"
     "class P(argparse.ArgumentParser):\n"

@@ -216,7 +216,8 @@ def test_a_restarted_node_answers_from_the_table_it_kept(monitor_io, launch_node
     """``table_store``: the pieces a node built are kept on disk; the same node restarted
     loads them instead of building them (preparation takes no piece) and answers from
     them from its second current on."""
-    model = {"modes.model": "variable_tension", "table_store": str(tmp_path / "tables")}
+    # taut: the node's table serves every model alike, and taut's pieces build fastest
+    model = {"modes.model": "taut", "table_store": str(tmp_path / "tables")}
     first = launch_node(params=model)
     monitor_io.send_current(0.55, 0.0, 1 * S)
     monitor_io.wait_outputs(1 * S)
@@ -231,7 +232,7 @@ def test_a_restarted_node_answers_from_the_table_it_kept(monitor_io, launch_node
     for index, (east, north) in enumerate([(0.5, 0.2), (0.58, -0.1)], start=10):
         monitor_io.send_current(east, north, index * S)
         outputs = monitor_io.wait_outputs(index * S)
-        expected = expected_analysis(east, north, **{"modes.model": "variable_tension"})
+        expected = expected_analysis(east, north, **{"modes.model": "taut"})
         np.testing.assert_allclose(outputs["in_plane"].data, expected.in_plane_hz, rtol=1e-9)
         if index == 10:        # the first is direct; the table is loaded meanwhile
             monitor_io.wait_status(

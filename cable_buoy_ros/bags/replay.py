@@ -78,7 +78,7 @@ from cable_buoy_ros import physics
 from cable_buoy_ros.bags.bag_io import (BagError, BagReader, BagWriter, STORAGE_FORMATS, atomic_path, fq_topic,
                      qos_latched)
 from cable_buoy_ros.monitor.monitor import OPTION_SPECS, Monitor, check_node_parameters
-from cable_buoy_ros.monitor.table_store import TableStore
+from cable_buoy_ros.monitor.table_store import TableStore, store_for
 from cable_buoy_ros.monitor.threads import DEFAULT_BLAS_THREADS, limit_blas_threads
 from cable_buoy_ros.physics import InfeasibleSystemError, ParameterError
 
@@ -217,8 +217,8 @@ class BatchedAnalyze:
     taut; for the other models through the fast path where its pieces are built, by the
     parameter set's :class:`physics.TableOnDemand`, kept across batches) for the currents
     about to arrive that the monitor will analyse; with a :class:`TableStore`, a parameter
-set's table starts from the pieces stored for it, and :meth:`keep` stores those built
-since (at a parameter change and at the end of the replay).  A call with the same
+    set's table starts from the pieces stored for it, and :meth:`keep` stores those built
+    since (at a parameter change and at the end of the replay).  A call with the same
     system and settings and one of those currents returns that analysis,
     anything else (a re-analysis after a parameter update, a batch that
     failed because one current was infeasible) is computed on the spot by
@@ -288,13 +288,10 @@ def _kept_state(table: physics.SpeedTable) -> tuple:
 def _table_store(options) -> TableStore | None:
     """The store of the ``table_store`` option (None when empty)."""
     directory = OPTION_SPECS["table_store"].validate(options.get("table_store", ""))
-    if not directory:
-        return None
-    directory = Path(directory).expanduser()
     try:
-        return TableStore(directory)
+        return store_for(directory)
     except OSError as exc:
-        raise ParameterError(f"table_store = {str(directory)!r}: cannot create the "
+        raise ParameterError(f"table_store = {directory!r}: cannot create the "
                              f"directory ({exc.strerror or exc})") from None
 
 

@@ -21,10 +21,9 @@ from __future__ import annotations
 
 import math
 import threading
-from pathlib import Path
 
 from cable_buoy_ros import physics
-from cable_buoy_ros.monitor.table_store import TableStore
+from cable_buoy_ros.monitor.table_store import TableStore, store_for
 from cable_buoy_ros.physics import InfeasibleSystemError
 
 __all__ = ["FastPathAnalyzer", "NEIGHBOURS"]
@@ -124,11 +123,10 @@ class FastPathAnalyzer:
         directory = self.table_store
         if directory != self._store[0]:
             store = problem = None
-            if directory:
-                try:
-                    store = TableStore(Path(directory).expanduser())
-                except OSError as exc:
-                    problem = f"cannot create the directory ({exc.strerror or exc})"
+            try:
+                store = store_for(directory)
+            except OSError as exc:
+                problem = f"cannot create the directory ({exc.strerror or exc})"
             self._store = (directory, store, problem)
         return self._store[1]
 

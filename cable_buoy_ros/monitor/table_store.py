@@ -40,7 +40,7 @@ import scipy
 from cable_buoy_ros import physics
 from cable_buoy_ros.physics import AnalysisSettings, SpeedTable, SystemParameters, to_mapping
 
-__all__ = ["TableStore", "table_key", "default_store_directory"]
+__all__ = ["TableStore", "store_for", "table_key"]
 
 _SUFFIX = ".npz"
 
@@ -69,10 +69,15 @@ def table_key(system: SystemParameters, settings: AnalysisSettings) -> str:
     return hashlib.sha256(f"{_code_digest()}\n{text}".encode()).hexdigest()[:32]
 
 
-def default_store_directory() -> Path:
-    """``$ROS_HOME/cable_buoy_ros/speed_tables`` (``ROS_HOME`` defaults to ``~/.ros``)."""
-    ros_home = os.environ.get("ROS_HOME") or os.path.join(os.path.expanduser("~"), ".ros")
-    return Path(ros_home) / "cable_buoy_ros" / "speed_tables"
+def store_for(directory: str) -> "TableStore | None":
+    """The store of a ``table_store`` option's value (``~`` expanded), None if it is empty.
+
+    Raises
+    ------
+    OSError
+        If the directory cannot be created.
+    """
+    return TableStore(Path(directory).expanduser()) if directory else None
 
 
 class TableStore:

@@ -809,12 +809,12 @@ class Monitor:
         update = Update(request.cause, "ok", request.stamp_ns, request.current,
                         analysis=result, system=request.system, settings=request.settings,
                         viv=viv)
-        logs, headline = (), self._headline(now_ns)
+        logs = ()
         if viv.event == "cleared":
             logs = (LogLine("info", "VIV warning cleared"),)
         elif viv.active and viv.triggers:
-            logs = (LogLine("warn", headline[1], "viv", viv.event == "raised"),)
-        return self._step(now_ns, update=update, logs=logs, headline=headline,
+            logs = (LogLine("warn", self._headline(now_ns)[1], "viv", viv.event == "raised"),)
+        return self._step(now_ns, update=update, logs=logs,
                           outputs=(AnalysisOutput(result, request.stamp_ns, self.frame_id),))
 
     def _track_modes(self, analysis) -> dict[str, tuple]:
@@ -909,21 +909,18 @@ class Monitor:
                                self._settings, self._generation, self._requests - 1)
 
     def _step(self, now_ns: int, *, outputs=(), logs=(), update=None, parameters=None,
-              request=None, mirror=None, republish=False, headline=None) -> Step:
+              request=None, mirror=None, republish=False) -> Step:
         """A step publishing ``outputs`` then, if its level or message changed, diagnostics
-        (after the requested analysis instead, if there is one: it decides the status).
-        ``headline``: :meth:`_headline` at ``now_ns`` if the caller has it already."""
+        (after the requested analysis instead, if there is one: it decides the status)."""
         if republish and self._analysis is not None:  # the geometry in its new frame
             outputs = (AnalysisOutput(self._analysis, self._analysis_stamp_ns, self.frame_id),)
         publications = tuple(outputs)
-        if request is None:
-            headline = headline or self._headline(now_ns)
-            if headline != self._published_headline:
-                publications += (self._diagnostics(now_ns, headline),)
+        if request is None and self._headline(now_ns) != self._published_headline:
+            publications += (self._diagnostics(now_ns),)
         return Step(publications, tuple(logs), mirror or {}, request, update, parameters)
 
-    def _diagnostics(self, now_ns: int, headline=None) -> DiagnosticsOutput:
-        level, message = self._published_headline = headline or self._headline(now_ns)
+    def _diagnostics(self, now_ns: int) -> DiagnosticsOutput:
+        level, message = self._published_headline = self._headline(now_ns)
         status = Status(level, message,
                         tuple(self._values(int(now_ns))) if self.include_status_values else ())
         return DiagnosticsOutput(int(now_ns), self.status_name, self.mooring_id, status)

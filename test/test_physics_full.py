@@ -20,6 +20,7 @@ resolved modes, mode tracking by MAC, and the analysis hook.
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 from dataclasses import replace
@@ -493,6 +494,31 @@ def test_match_modes_through_the_veering_of_the_axial_mode():
     np.testing.assert_array_equal(track_modes(np.arange(1, 11), first[:10], last[:12])[10:]
                                   .tolist(), [11, 12])
 
+
+def test_track_modes_is_the_best_assignment_by_exhaustive_search():
+    """track_modes against every pairing of 5 previous with 4, 5 or 6 current modes: each
+    previous mode's number goes to the current mode of the pairing with the largest summed
+    MAC (computed here from its definition); an unpaired current mode gets the next
+    number."""
+    rng = np.random.default_rng(11)
+    for trial in range(300):
+        previous = rng.normal(size=(5, 9))
+        count = 4 + trial % 3
+        # noisy copies of the previous shapes, reordered: from clear cases to near ties
+        current = previous[np.r_[rng.permutation(5), rng.integers(5, size=1)][:count]]
+        current = current + rng.uniform(0.1, 2.0) * rng.normal(size=current.shape)
+        mac = np.array([[(a @ b) ** 2 / ((a @ a) * (b @ b)) for b in current]
+                        for a in previous])
+        pairs = max((list(zip(range(5), chosen)) if count >= 5 else
+                     list(zip(chosen, range(count)))
+                     for chosen in itertools.permutations(range(max(count, 5)), min(count, 5))),
+                    key=lambda pairing: sum(mac[i, j] for i, j in pairing))
+        previous_ids = rng.permutation(np.arange(1, 6) * 3)
+        expected = np.zeros(count, dtype=int)
+        for i, j in pairs:
+            expected[j] = previous_ids[i]
+        expected[expected == 0] = previous_ids.max() + 1 + np.arange(np.sum(expected == 0))
+        np.testing.assert_array_equal(track_modes(previous_ids, previous, current), expected)
 
 # ----------------------------------------------------------- the analysis hook
 def test_analyze_full_publishes_the_full_model_and_screens_with_the_same_spectrum():

@@ -498,8 +498,9 @@ def modal_assurance(first, second) -> np.ndarray:
     first, second = np.asarray(first, float), np.asarray(second, float)
     product = first @ second.T
     product *= product
-    product /= np.einsum("ij,ij->i", first, first)[:, None]
-    product /= np.einsum("ij,ij->i", second, second)
+    # squared norms as sums of squares: einsum's call costs more than both at these sizes
+    product /= (first * first).sum(axis=1)[:, None]
+    product /= (second * second).sum(axis=1)
     return product
 
 
@@ -513,7 +514,7 @@ def match_modes(previous_shapes, shapes) -> np.ndarray:
     mode keeps its identity where its number changes.
     """
     mac = modal_assurance(previous_shapes, shapes)
-    rows, columns = linear_sum_assignment(-mac)
+    rows, columns = linear_sum_assignment(mac, maximize=True)
     matched = np.full(mac.shape[0], -1, dtype=int)
     matched[rows] = columns
     return matched
@@ -529,11 +530,12 @@ def track_modes(previous_ids, previous_shapes, shapes) -> np.ndarray:
     frequency where it was first seen.
     """
     previous_ids = np.asarray(previous_ids, dtype=int)
-    matched = match_modes(previous_shapes, shapes)
+    # the pairs of match_modes, without its -1 padding: once per update and family
+    rows, columns = linear_sum_assignment(modal_assurance(previous_shapes, shapes),
+                                          maximize=True)
     ids = np.zeros(len(shapes), dtype=int)
-    paired = matched >= 0
-    ids[matched[paired]] = previous_ids[paired]
-    unpaired = np.flatnonzero(ids == 0)
-    ids[unpaired] = previous_ids.max(initial=0) + 1 + np.arange(len(unpaired))
+    ids[columns] = previous_ids[rows]
+    if len(columns) < len(ids):
+        unpaired = np.flatnonzero(ids == 0)
+        ids[unpaired] = previous_ids.max(initial=0) + 1 + np.arange(len(unpaired))
     return ids
-

@@ -349,3 +349,19 @@ def test_a_table_store_is_shared_by_the_workers(setup, cluster, tmp_path):
                     assert got[column] == text, column
                     continue
                 assert abs(float(got[column]) - value) <= 1e-9 * abs(value), column
+    assert result.table_store_problems == []
+    # a damaged store: each bag still gets its table, and each damaged file is reported
+    # once (workers meet the same file), named, as the CLI's warning lines show it
+    damaged = sorted((tmp_path / "tables").glob("*.npz"))
+    for path in damaged:
+        path.write_bytes(b"not a table")
+    stream = io.StringIO()
+    again = archive.run_archive(bags, tmp_path / "again", params=params, client=client,
+                                table_store=tmp_path / "tables", stream=stream,
+                                warning_prefix="warning: ")
+    assert not again.failed
+    assert len(again.table_store_problems) == len(damaged)
+    for path, problem in zip(damaged, sorted(again.table_store_problems)):
+        assert problem.startswith(f"{path}: unreadable speed table")
+    assert sorted(stream.getvalue().splitlines()) == [f"warning: {problem}" for problem
+                                                       in sorted(again.table_store_problems)]

@@ -33,7 +33,9 @@ file per parameter set (:class:`cable_buoy_ros.monitor.table_store.TableStore`):
 parameter set shared by many bags, or met again on a re-run, is built once, not once per
 bag.  A bag's numbers then depend on the pieces already kept (the table's answer or the
 direct computation's, equal within 1e-9): the last printed digit may differ from a
-replay without the store.
+replay without the store.  A file of the store a worker cannot read (damaged) or write is
+rebuilt or left unkept, never a failed bag: :attr:`ArchiveResult.table_store_problems`
+(``cable-buoy replay-archive`` prints them as warnings).
 
 ``summary.csv`` has one row per bag (in the order given): its path, status
 (``ok``/``error``), error text, time span, messages, analyses, hours under VIV
@@ -395,6 +397,8 @@ def replay_one(job: dict, config, topic: str | None = None) -> dict:
                     "messages": str(result.messages_read), "replayed": "yes",
                     "seconds": "%.3f" % (time.monotonic() - started)})
         _write_record(job, row)
+        # not in the record: they concern the store, not the table
+        row["table_store_problems"] = result.table_store_problems
         return row
     except Exception as exc:  # one bad bag never loses the others
         return _failure_row(job, exc)
@@ -494,6 +498,13 @@ class ArchiveResult:
     def messages(self) -> int:
         return sum(int(r.get("messages") or 0) for r in self.rows if r["status"] == "ok")
 
+    @property
+    def table_store_problems(self) -> list[str]:
+        """The table store's files the workers could not read or write (one line each,
+        once each)."""
+        return list(dict.fromkeys(problem for row in self.rows
+                                  for problem in row.get("table_store_problems", ())))
+
 
 def _jobs(bags: Sequence[str | os.PathLike], out_dir: Path, fmt: str, params_sha: str) -> list:
     paths, seen = [], set()
@@ -552,7 +563,7 @@ def _connect(scheduler: str | None, workers: int | None, dashboard_address: str 
 def run_archive(bags: Sequence[str | os.PathLike], out_dir: str | os.PathLike, *,
                 params: str | os.PathLike | None, fmt: str = "csv", workers: int | None = None,
                 scheduler: str | None = None, client=None, progress: bool | None = None,
-                stream=None, error_prefix: str | None = None,
+                stream=None, error_prefix: str | None = None, warning_prefix: str | None = None,
                 dashboard_address: str | None = ":0", config_overrides: dict | None = None,
                 table_store: str | os.PathLike | None = None) -> ArchiveResult:
     """Replay every bag into ``out_dir`` on Dask; see the module doc.
@@ -560,7 +571,9 @@ def run_archive(bags: Sequence[str | os.PathLike], out_dir: str | os.PathLike, *
     ``client``: an existing ``distributed.Client`` to use (else a LocalCluster of
     ``workers`` processes is started, or ``scheduler`` is connected to).  ``progress``:
     the stderr progress line (default: when ``stream`` is a terminal).  With
-    ``error_prefix``, every failed bag is printed on ``stream`` as one line as it fails.
+    ``error_prefix``, every failed bag is printed on ``stream`` as one line as it fails;
+    with ``warning_prefix``, every file of the table store a worker could not read or write
+    (:attr:`ArchiveResult.table_store_problems`), once.
     Bad bags do not raise: they are rows with ``status`` ``error``.  Ctrl-C
     (KeyboardInterrupt) cancels the tasks, shuts a LocalCluster down, removes the
     temporary files of unfinished tables and propagates.  ``table_store``: the directory of
@@ -590,12 +603,17 @@ def run_archive(bags: Sequence[str | os.PathLike], out_dir: str | os.PathLike, *
     result = ArchiveResult()
     rows: dict[int, dict] = {}
     display = _Display(len(jobs), stream.isatty() if progress is None else progress, stream)
+    warned: set[str] = set()     # store problems shown (workers may meet the same file)
 
     def finish(index: int, row: dict) -> None:
         rows[index] = row
         display.finished(jobs[index]["name"], row)
         if row["status"] != "ok" and error_prefix is not None:
             display.note(f"{error_prefix}{row['error']}")
+        for problem in row.get("table_store_problems", ()):
+            if warning_prefix is not None and problem not in warned:
+                display.note(f"{warning_prefix}{problem}")
+            warned.add(problem)
 
     pending = []
     for index, job in enumerate(jobs):

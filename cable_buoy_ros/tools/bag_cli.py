@@ -121,7 +121,8 @@ def _replay_archive(args) -> int:
     result = run_archive(args.bags, args.out, params=args.params, fmt=args.format,
                          workers=args.workers, scheduler=args.scheduler,
                          progress=args.progress, table_store=args.table_store,
-                         error_prefix="cable-buoy replay-archive: error: ")
+                         error_prefix="cable-buoy replay-archive: error: ",
+                         warning_prefix="cable-buoy replay-archive: warning: ")
     skipped = len(result.rows) - len(result.replayed) - len(result.failed)
     print(f"replay-archive: {len(result.rows)} bags ({len(result.replayed)} replayed, "
           f"{skipped} up to date, {len(result.failed)} failed), {result.messages} messages "

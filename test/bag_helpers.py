@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import atexit
 import math
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -19,6 +21,7 @@ if str(REPO) not in sys.path:
 # physics: config/table1.yaml with the taut model (1 ms per update instead of ~15) keeps
 # them fast and a live node fed at 20x from ever coalescing.  Later sections win (rcl).
 TAUT_PARAMS = Path(tempfile.mkdtemp(prefix="cable_buoy_taut_")) / "table1_taut.yaml"
+atexit.register(shutil.rmtree, TAUT_PARAMS.parent, True)   # once the test run is over
 TAUT_PARAMS.write_text((REPO / "config" / "table1.yaml").read_text()
                        + '\n/**:\n  ros__parameters:\n    modes.model: "taut"\n')
 

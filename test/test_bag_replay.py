@@ -9,6 +9,7 @@ import shutil
 import signal
 import subprocess
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -376,8 +377,10 @@ def test_other_user_errors_exit_2(bags, tmp_path):
         (["make-sample-bag", tmp_path / "s", "--hours", "-1"], "positive"),
         (["replay", bags["mcap"]], "nothing to write"),
     ]
-    for args, text in cases:
-        result = run_cli(*args)
+    # independent processes: run side by side (each spends most of its second importing)
+    with ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as pool:
+        results = list(pool.map(lambda case: run_cli(*case[0]), cases))
+    for (args, text), result in zip(cases, results):
         assert result.returncode == 2, (args, result.stderr)
         assert len(result.stderr.strip().splitlines()) == 1, result.stderr
         assert text in result.stderr, (text, result.stderr)

@@ -2,8 +2,10 @@
 
 import json
 import math
+import os
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
@@ -81,24 +83,28 @@ def test_sweep_writes_each_figure(tmp_path, figure):
 
 
 def test_errors_are_one_line_exit_2(tmp_path):
-    assert_one_line_error(run("analyze", "--current", "11", check=False), "out of range")
-    assert_one_line_error(run("analyze", "--current", "1", "2", "3", check=False), "--current")
-    assert_one_line_error(run("analyze", "--current", "nan", check=False), "not a number")
-    assert_one_line_error(run("analyze", "--params", tmp_path / "missing.yaml", check=False),
-                          "not found")
-    assert_one_line_error(run("modes", "--lambda-over-pi", "-1", "--z1", "1", check=False),
-                          "--lambda-over-pi")
-    assert_one_line_error(run("frobnicate", check=False), "invalid choice")
     typo = tmp_path / "typo.yaml"
     typo.write_text("mooring_monitor:\n  ros__parameters:\n    buoy:\n      mas: 80.0\n")
-    assert_one_line_error(run("analyze", "--params", typo, check=False), "buoy.mas")
     heavy = tmp_path / "heavy.yaml"
     heavy.write_text("/**:\n  ros__parameters:\n    buoy.mass: 500.0\n")
-    assert_one_line_error(run("analyze", "--params", heavy, check=False), "cannot stay taut")
     missing_dir = tmp_path / "no" / "such" / "dir" / "f.png"
-    assert_one_line_error(run("sweep", "--figure", "5", "--out", missing_dir, check=False))
+    cases = [
+        (("analyze", "--current", "11"), ("out of range",)),
+        (("analyze", "--current", "1", "2", "3"), ("--current",)),
+        (("analyze", "--current", "nan"), ("not a number",)),
+        (("analyze", "--params", tmp_path / "missing.yaml"), ("not found",)),
+        (("modes", "--lambda-over-pi", "-1", "--z1", "1"), ("--lambda-over-pi",)),
+        (("frobnicate",), ("invalid choice",)),
+        (("analyze", "--params", typo), ("buoy.mas",)),
+        (("analyze", "--params", heavy), ("cannot stay taut",)),
+        (("sweep", "--figure", "5", "--out", missing_dir), ()),
+    ]
+    # independent processes: run side by side (each spends most of its second importing)
+    with ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as pool:
+        results = list(pool.map(lambda case: run(*case[0], check=False), cases))
+    for (args, words), result in zip(cases, results):
+        assert_one_line_error(result, *words)
     assert not (tmp_path / "no").exists()
-
 
 def test_analyze_json_has_damping_ratios_aligned_with_the_frequencies():
     full = json.loads(run("analyze", "--current", "1.0", "--json").stdout)

@@ -202,6 +202,55 @@ def test_fast_path_through_critical_damping():
     assert len(refused) <= 0.05 * len(speeds), refused
 
 
+
+@pytest.mark.parametrize("buoy_mass, low, high, gaps", [
+    # buoy 80 kg: a mode becomes overdamped at 1.0717 m/s and out-of-plane mode 3 at
+    # 1.0779 m/s, inside the first one's square-root piece
+    (80.0, 1.070, 1.085, 2),
+    # Table 1: in-plane mode 5's real roots exchange at 1.3504 m/s, a step of 2e-3 while
+    # mode 1's ratio drifts by more over the piece (first differences follow the drift)
+    (None, 1.3452, 1.3520, 1),
+], ids=["second-crossing", "step-under-drift"])
+def test_fast_path_through_a_second_crossing_and_a_step_with_drift(buoy_mass, low, high,
+                                                                    gaps):
+    """Where a square-root piece meets another critical speed, or a step of a damping ratio
+    hides under the others' drift, the table still splits within 1e-9 of it (each sliver
+    at most 2.5 CRITICAL_GAP wide, none left over MIN_WIDTH), and everything else answers
+    within 1e-9 with the same verdicts."""
+    from cable_buoy_ros.physics import speed_table
+    from cable_buoy_ros.physics.speed_table import CRITICAL_GAP, _Piece, _Uncertified
+
+    system = TABLE1 if buoy_mass is None else replace(
+        TABLE1, buoy=replace(TABLE1.buoy, mass=buoy_mass))
+    settings = AnalysisSettings(model="full")
+    pieces = speed_table._certified_pieces(system, settings, low, high)
+    slivers = [(p.lower, p.upper) for p in pieces if isinstance(p, _Uncertified)]
+    assert len(slivers) == gaps, slivers
+    for lower, upper in slivers:
+        assert upper - lower <= 2.5 * CRITICAL_GAP * upper
+    assert pieces[0].lower == low and pieces[-1].upper == high
+    assert all(a.upper == b.lower for a, b in zip(pieces, pieces[1:]))     # no hole
+    middles = [0.5 * (lower + upper) for lower, upper in slivers]
+    rng = np.random.default_rng(5)
+    speeds = [middle * (1.0 + sign * step) for middle in middles for sign in (-1, 1)
+              for step in np.geomspace(2 * CRITICAL_GAP, 1e-3, 6)]
+    speeds += rng.uniform(low, high, 12).tolist()
+    worst, refused = {}, []
+    for speed in speeds:
+        piece = next(p for p in pieces if p.lower <= speed < p.upper)
+        assert isinstance(piece, _Piece), speed
+        fast = speed_table._evaluate(system, settings, piece, speed, 0.0, speed)
+        if fast is None:
+            refused.append(speed)
+            continue
+        direct = analyze(system, speed, 0.0, settings)
+        for name, error in _errors(fast, direct).items():
+            worst[name] = max(worst.get(name, 0.0), error)
+        assert [a.classification for a in fast.shedding] == \
+            [a.classification for a in direct.shedding]
+    assert max(worst.values()) <= 1e-9, worst
+    assert len(refused) <= 2, refused
+
 def _with_in_plane_hz(sample, change):
     from cable_buoy_ros.physics import speed_table
     return speed_table._Sample(sample.speed, sample.equilibrium, sample.modal,

@@ -39,10 +39,12 @@ overdamped mode's two real roots exchange their match to it.  A piece whose node
 ratio crossing 1 is split at the crossing (bisection of the direct computation to a few
 units in the last place); the overdamped side, where the pair of real roots separates as
 ``sqrt(|V - V_c|)``, is fitted in that variable (``_Piece.origin``), in which it is
-smooth.  A piece still failing at ``JUMP_SEARCH_WIDTH`` is searched for a step of its
-ratios the same way and split there.  Only ``CRITICAL_GAP`` (1e-9, relative) either side
-of such a speed is left to the direct computation, except where a second crossing falls
-on an overdamped side (one variable per piece): that piece is halved, as any other.
+smooth; a second crossing on that side is split the same way, its own overdamped side
+fitted in its own variable (the first's square root is smooth away from its origin).  A
+piece still failing at ``JUMP_SEARCH_WIDTH`` is searched for a step of its ratios
+(bisection on second differences, which a step dominates whatever the other ratios'
+drift) and split there.  Only ``CRITICAL_GAP`` (1e-9, relative) either side of such a
+speed is left to the direct computation.
 
 Pieces never straddle a speed where the direct computation changes its
 structure: the mode count it solves (:data:`.analysis.SOLVED_MODE_LEVELS`),
@@ -387,32 +389,7 @@ class SpeedTable:
         """Build and certify base piece ``index`` (halving where needed); idempotent."""
         if index in self._built:
             return
-        low, high = self.base_pieces[index]
-        pieces = []
-        pending = [(low, high, None)]
-        while pending:
-            low, high, origin = pending.pop()
-            piece = _fit(self.system, self.settings, low, high, origin)
-            if isinstance(piece, _Piece):
-                pieces.append(piece)
-            elif isinstance(piece, _Crossing) and origin is None and (
-                    critical := _critical_speed(self.system, self.settings, piece)):
-                # the overdamped side in the variable sqrt(|V - critical|)
-                upwards = piece.overdamped > piece.underdamped
-                pending += _split(pieces, low, high, critical, critical,
-                                  (None, critical) if upwards else (critical, None))
-            elif high - low <= MIN_WIDTH:
-                pieces.append(_Uncertified(low, high))
-            else:
-                step = None
-                if high - low <= JUMP_SEARCH_WIDTH:
-                    step = _damping_step(self.system, self.settings, low, high)
-                if step is not None:
-                    pending += _split(pieces, low, high, *step, (origin, origin))
-                else:
-                    middle = 0.5 * (low + high)
-                    pending += [(middle, high, origin), (low, middle, origin)]
-        pieces.sort(key=lambda p: p.lower)
+        pieces = _certified_pieces(self.system, self.settings, *self.base_pieces[index])
         self._piece_lowers[index] = [p.lower for p in pieces]
         self._built[index] = pieces
 
@@ -800,6 +777,41 @@ def _damping_jump(samples) -> _Crossing | bool | None:
     return None
 
 
+def _certified_pieces(system, settings, low: float, high: float,
+                      origin: float | None = None) -> list:
+    """[low, high] (fitted in sqrt(|V - origin|) if given) as certified pieces and the
+    slivers left uncertified, in order: halved where a fit fails, split at a critical-damping
+    speed or a step of the damping ratios."""
+    pieces = []
+    pending = [(low, high, origin)]
+    while pending:
+        low, high, origin = pending.pop()
+        piece = _fit(system, settings, low, high, origin)
+        if isinstance(piece, _Piece):
+            pieces.append(piece)
+        elif isinstance(piece, _Crossing) and (
+                critical := _critical_speed(system, settings, piece)):
+            # the overdamped side in the variable sqrt(|V - critical|); the underdamped side
+            # is smooth there and keeps the piece's variable (a second crossing in an
+            # overdamped piece: the first's sqrt is smooth away from its origin)
+            upwards = piece.overdamped > piece.underdamped
+            pending += _split(pieces, low, high, critical, critical,
+                              (origin, critical) if upwards else (critical, origin))
+        elif high - low <= MIN_WIDTH:
+            pieces.append(_Uncertified(low, high))
+        else:
+            step = None
+            if high - low <= JUMP_SEARCH_WIDTH:
+                step = _damping_step(system, settings, low, high)
+            if step is not None:
+                pending += _split(pieces, low, high, *step, (origin, origin))
+            else:
+                middle = 0.5 * (low + high)
+                pending += [(middle, high, origin), (low, middle, origin)]
+    pieces.sort(key=lambda p: p.lower)
+    return pieces
+
+
 def _split(pieces: list, low: float, high: float, first: float, last: float,
            origins: tuple) -> list[tuple]:
     """[low, high] split around a jump between ``first`` and ``last``: CRITICAL_GAP either
@@ -823,31 +835,58 @@ def _levels(system, settings, low, high) -> tuple[int, int]:
 
 def _damping_step(system, settings, low, high) -> tuple[float, float] | None:
     """Two speeds a few units in the last place apart between which the damping ratios
-    jump, if they do on [low, high]: bisection towards the larger change of the ratios (an
-    overdamped mode's ratio steps where its real roots exchange their match to it,
-    :func:`.full.full_modes`).  None where the ratios are NaN or change smoothly."""
+    jump, if they do on [low, high] (an overdamped mode's ratio steps where its real roots
+    exchange their match to it, :func:`.full.full_modes`).  Bisection into the half whose
+    ratios have the larger second difference: a step adds its size to its half's whatever
+    the ratios' drift, which only adds its curvature (first differences would follow the
+    fastest drifting ratio instead).  Once the stepping ratio's drift over a half is a
+    hundredth of its step, its first differences point to the step alone, at one sample a
+    halving instead of two.  None where the ratios are NaN or change smoothly."""
     count, needed = _levels(system, settings, low, high)
 
     def ratios(speed):
-        return np.concatenate(_sample(system, settings, speed, count, needed).damping)
+        at = np.concatenate(_sample(system, settings, speed, count, needed).damping)
+        if np.isnan(at).any():
+            raise _NoStep
+        return at
 
     try:
-        at_low, at_high = ratios(low), ratios(high)
-        if np.isnan(at_low).any() or np.isnan(at_high).any():
-            return None
+        middle = 0.5 * (low + high)
+        at_low, at_middle, at_high = ratios(low), ratios(middle), ratios(high)
+        stepping = None     # the ratio that steps, once its drift is a hundredth of the step
         while high - low > 4.0 * math.ulp(high):
-            middle = 0.5 * (low + high)
-            at_middle = ratios(middle)
-            if np.isnan(at_middle).any():
-                return None
-            if np.max(np.abs(at_middle - at_low)) > np.max(np.abs(at_high - at_middle)):
-                high, at_high = middle, at_middle
+            if stepping is not None:
+                # one sample a halving: the half where that ratio changes more
+                middle = 0.5 * (low + high)
+                at_middle = ratios(middle)
+                if abs(at_middle[stepping] - at_low[stepping]) > \
+                        abs(at_high[stepping] - at_middle[stepping]):
+                    high, at_high = middle, at_middle
+                else:
+                    low, at_low = middle, at_middle
+                continue
+            lower, upper = 0.5 * (low + middle), 0.5 * (middle + high)
+            at_lower, at_upper = ratios(lower), ratios(upper)
+            below = np.abs(at_low - 2.0 * at_lower + at_middle)
+            above = np.abs(at_middle - 2.0 * at_upper + at_high)
+            if below.max() >= above.max():
+                mode = int(np.argmax(below))
+                drift = abs(at_high[mode] - at_middle[mode])    # over the half left out
+                high, middle, at_high, at_middle = middle, lower, at_middle, at_lower
             else:
-                low, at_low = middle, at_middle
-    except InfeasibleSystemError:
+                mode = int(np.argmax(above))
+                drift = abs(at_middle[mode] - at_low[mode])
+                low, middle, at_low, at_middle = middle, upper, at_middle, at_upper
+            if 100.0 * drift < max(below.max(), above.max()):
+                stepping = mode
+    except (InfeasibleSystemError, _NoStep):
         return None
     step = np.abs(at_high - at_low) / np.maximum(np.abs(at_low), 1e-6)
     return (low, high) if np.max(step) > _STEP_SIZE else None
+
+
+class _NoStep(Exception):
+    """A damping ratio is NaN: no step to look for (see _damping_step)."""
 
 
 def _critical_speed(system, settings, crossing: _Crossing) -> float | None:

@@ -25,8 +25,10 @@ from cable_buoy_ros.bags.sample_bag import write_sample_bag
 from cable_buoy_ros.bags.sample_record import SampleRecordConfig
 
 PARAMS = TAUT_PARAMS   # see bag_helpers
-RATE = 10.0  # 100 ms between currents: the node (1-2 ms per taut analysis) never coalesces,
-#             even on a loaded 2-core machine
+RATE = 10.0  # 100 ms between currents: the node (1-2 ms per taut analysis) never coalesces
+#             on a 2-core machine running the tests.  Measured: with both cores also pegged
+#             by two busy loops the node took 121 of the 240 currents (coalesced the rest),
+#             at rate 10 as at 20, and this test fails; it needs a machine not that loaded.
 
 
 def _player(bag: Path, domain: int, workdir: Path, *args: str) -> subprocess.Popen:

@@ -27,8 +27,8 @@ from cable_buoy_ros.bags.sample_record import SampleRecordConfig
 PARAMS = TAUT_PARAMS   # see bag_helpers
 RATE = 10.0  # 100 ms between currents: the node (1-2 ms per taut analysis) never coalesces
 #             on a 2-core machine running the tests.  Measured: with both cores also pegged
-#             by two busy loops the node took 121 of the 240 currents (coalesced the rest),
-#             at rate 10 as at 20, and this test fails; it needs a machine not that loaded.
+#             by two busy loops the node counted 121 of the 240 currents (the rest coalesced
+#             or not delivered: not told apart), at rate 10 as at 20, and this test fails.
 
 
 def _player(bag: Path, domain: int, workdir: Path, *args: str) -> subprocess.Popen:

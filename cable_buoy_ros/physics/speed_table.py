@@ -110,11 +110,17 @@ JUMP_SEARCH_WIDTH = 4 * MIN_WIDTH
 (:func:`_damping_step`) before it is halved again: a step is left to the direct
 computation within CRITICAL_GAP of it, not over MIN_WIDTH."""
 
-_STEP_SIZE = 1e-6       # a relative change of a damping ratio over a few ulp that is a step
+_STEP_SIZE = 1e-6       # a relative change of a damping ratio over STEP_BRACKET that is a step
 
 CRITICAL_GAP = 1e-9
 """Relative distance from a critical-damping speed within which the fast path declines
 (and beyond which a square-root piece starts: see :func:`_critical_speed`)."""
+
+STEP_BRACKET = CRITICAL_GAP / 4
+"""How closely a step of the damping ratios is bracketed (relative): the sliver left direct
+around it, CRITICAL_GAP beyond either side of the bracket, stays within 2.25 CRITICAL_GAP,
+and the bisection stops 18 halvings before a few units in the last place (a critical
+speed is found to those: it is the origin of a square-root piece's variable)."""
 
 DECISION_MARGIN = 1e-8
 """Relative distance from a band edge (or tie) below which the fast path declines to decide
@@ -834,7 +840,7 @@ def _levels(system, settings, low, high) -> tuple[int, int]:
 
 
 def _damping_step(system, settings, low, high) -> tuple[float, float] | None:
-    """Two speeds a few units in the last place apart between which the damping ratios
+    """Two speeds ``STEP_BRACKET`` apart (relative) between which the damping ratios
     jump, if they do on [low, high] (an overdamped mode's ratio steps where its real roots
     exchange their match to it, :func:`.full.full_modes`).  Bisection into the half whose
     ratios have the larger second difference: a step adds its size to its half's whatever
@@ -854,7 +860,7 @@ def _damping_step(system, settings, low, high) -> tuple[float, float] | None:
         middle = 0.5 * (low + high)
         at_low, at_middle, at_high = ratios(low), ratios(middle), ratios(high)
         stepping = None     # the ratio that steps, once its drift is a hundredth of the step
-        while high - low > 4.0 * math.ulp(high):
+        while high - low > STEP_BRACKET * high:
             if stepping is not None:
                 # one sample a halving: the half where that ratio changes more
                 middle = 0.5 * (low + high)

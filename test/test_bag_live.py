@@ -47,16 +47,18 @@ def _sim_node(ros, name: str):
     return node
 
 
-@pytest.mark.parametrize("storage", ["sqlite3", "mcap"])
-def test_live_node_fed_by_bag_player_matches_offline_replay(storage, tmp_path, ros,
+# minutes at 1 Hz, both buoy_parameters changes inside: the storage's own plumbing (the
+# player reading it, the recorder writing it) needs no more than the shorter record
+@pytest.mark.parametrize("storage, minutes", [("sqlite3", 2), ("mcap", 4)])
+def test_live_node_fed_by_bag_player_matches_offline_replay(storage, minutes, tmp_path, ros,
                                                             ros_domain, launch_node):
     bag = tmp_path / "record"
-    # 4 minutes at 1 Hz with both buoy_parameters changes inside
-    write_sample_bag(bag, SampleRecordConfig(hours=4 / 60), storage=storage)
+    played = sum(write_sample_bag(bag, SampleRecordConfig(hours=minutes / 60),
+                                  storage=storage)["counts"].values())
     offline_bag = tmp_path / "offline"
     offline = replay_bag(bag, offline_bag, config_from_params_file(PARAMS))
     expected = offline.outputs["/mooring_monitor/equilibrium"]
-    assert offline.outcomes["parameters_accepted"] == 2 and expected > 200
+    assert offline.outcomes["parameters_accepted"] == 2 and expected > 50 * minutes
 
     node = launch_node(params={"use_sim_time": True, "modes.model": "taut"})
     recorder_node = _sim_node(ros, "test_recorder")
@@ -75,7 +77,7 @@ def test_live_node_fed_by_bag_player_matches_offline_replay(storage, tmp_path, r
                 player.kill()
         log = (tmp_path / "player.log").read_text()
         assert player.returncode == 0, log
-        assert "played 242 messages" in log
+        assert f"played {played} messages" in log
         eq = "/mooring_monitor/equilibrium"
         ros.spin_until(lambda: recorder.counts[eq] >= expected, 20.0,
                        f"{expected} analyses from the node")

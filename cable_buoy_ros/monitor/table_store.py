@@ -19,9 +19,9 @@ loaded table answers as the one that was built.  :meth:`TableStore.save` merges 
 file has (another process may have added pieces meanwhile), under a lock on a ``.lock``
 file beside it, and replaces it atomically: readers see the old file or the new one,
 never part of one.  Processes that start on one parameter set at the same time may each
-build the same piece before either has stored it; the store spares the ones after.  A file that cannot be read
-is reported (:attr:`TableStore.problems`) and treated as absent; the next save replaces
-it.
+build the same piece before either has stored it; the store spares the ones after.  A
+file that cannot be read is reported (:attr:`TableStore.problems`) and treated as
+absent; the next save replaces it.
 """
 
 from __future__ import annotations

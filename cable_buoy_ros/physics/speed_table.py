@@ -840,7 +840,7 @@ def _levels(system, settings, low, high) -> tuple[int, int]:
 
 
 def _damping_step(system, settings, low, high) -> tuple[float, float] | None:
-    """Two speeds ``STEP_BRACKET`` apart (relative) between which the damping ratios
+    """Two speeds at most ``STEP_BRACKET`` apart (relative) between which the damping ratios
     jump, if they do on [low, high] (an overdamped mode's ratio steps where its real roots
     exchange their match to it, :func:`.full.full_modes`).  Bisection into the half whose
     ratios have the larger second difference: a step adds its size to its half's whatever

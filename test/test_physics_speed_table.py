@@ -203,25 +203,29 @@ def test_fast_path_through_critical_damping():
 
 
 
-@pytest.mark.parametrize("buoy_mass, low, high, gaps", [
+@pytest.mark.parametrize("changes, low, high, gaps", [
     # buoy 80 kg: a mode becomes overdamped at 1.0717 m/s and out-of-plane mode 3 at
     # 1.0779 m/s, inside the first one's square-root piece
-    (80.0, 1.070, 1.085, 2),
+    ({"buoy.mass": 80.0}, 1.070, 1.085, 2),
     # Table 1: in-plane mode 5's real roots exchange at 1.3504 m/s, a step of 2e-3 while
     # mode 1's ratio drifts by more over the piece (first differences follow the drift)
-    (None, 1.3452, 1.3520, 1),
-], ids=["second-crossing", "step-under-drift"])
-def test_fast_path_through_a_second_crossing_and_a_step_with_drift(buoy_mass, low, high,
+    ({}, 1.3452, 1.3520, 1),
+    # a neutrally buoyant cable: in-plane mode 1's match switches from a complex pair
+    # (ratio 0.967) to a real root (1.089) at 0.3004 m/s; the pieces next to it certify
+    # at 1.6e-3 and 8e-4 m/s wide (a MIN_WIDTH of 1/256 m/s left 6.4e-3 m/s direct)
+    ({"cable.density": TABLE1.water_density}, 0.2970, 0.3040, 1),
+], ids=["second-crossing", "step-under-drift", "neutral-cable-jump"])
+def test_fast_path_through_a_second_crossing_and_a_step_with_drift(changes, low, high,
                                                                     gaps):
-    """Where a square-root piece meets another critical speed, or a step of a damping ratio
-    hides under the others' drift, the table still splits within 1e-9 of it (each sliver
-    at most 2.5 CRITICAL_GAP wide, none left over MIN_WIDTH), and everything else answers
-    within 1e-9 with the same verdicts."""
-    from cable_buoy_ros.physics import speed_table
+    """Where a square-root piece meets another critical speed, a step of a damping ratio
+    hides under the others' drift, or a ratio jumps where the match of its mode switches,
+    the table still splits within 1e-9 of it (each sliver at most 2.5 CRITICAL_GAP wide,
+    none left over MIN_WIDTH), and everything else answers within 1e-9 with the same
+    verdicts."""
+    from cable_buoy_ros.physics import speed_table, system_from_mapping
     from cable_buoy_ros.physics.speed_table import CRITICAL_GAP, _Piece, _Uncertified
 
-    system = TABLE1 if buoy_mass is None else replace(
-        TABLE1, buoy=replace(TABLE1.buoy, mass=buoy_mass))
+    system = system_from_mapping(changes, base=TABLE1)
     settings = AnalysisSettings(model="full")
     pieces = speed_table._certified_pieces(system, settings, low, high)
     slivers = [(p.lower, p.upper) for p in pieces if isinstance(p, _Uncertified)]
@@ -250,6 +254,35 @@ def test_fast_path_through_a_second_crossing_and_a_step_with_drift(buoy_mass, lo
             [a.classification for a in direct.shedding]
     assert max(worst.values()) <= 1e-9, worst
     assert len(refused) <= 2, refused
+
+def test_a_crossing_in_a_piece_narrower_than_the_guard_is_left_direct(monkeypatch):
+    """A piece narrower than CROSSING_MIN_WIDTH whose nodes cross critical damping is left
+    to the direct computation on its one failed fit, not split after a bisection: a ratio
+    that touches 1 cannot cascade into splits."""
+    from cable_buoy_ros.physics import speed_table
+    from cable_buoy_ros.physics.speed_table import CROSSING_MIN_WIDTH, NODES, _Uncertified
+
+    system = replace(TABLE1, buoy=replace(TABLE1.buoy, mass=80.0))
+    settings = AnalysisSettings(model="full")
+    crossing = speed_table._fit(system, settings, 1.0716, 1.0718)  # overdamped at 1.0717
+    assert isinstance(crossing, speed_table._Crossing)
+    critical = speed_table._critical_speed(system, settings, crossing)
+    sample, samples = speed_table._sample, []
+    monkeypatch.setattr(speed_table, "_sample", lambda *args: samples.append(args[2])
+                        or sample(*args))
+    half = 0.4 * CROSSING_MIN_WIDTH * critical
+    pieces = speed_table._certified_pieces(system, settings, critical - half, critical + half)
+    assert [(type(p), p.lower, p.upper) for p in pieces] == [
+        (_Uncertified, critical - half, critical + half)]
+    assert len(samples) == NODES
+    # just wider than the guard, the piece is split at the crossing as any other
+    samples.clear()
+    pieces = speed_table._certified_pieces(system, settings, critical - 3 * half,
+                                           critical + 3 * half)
+    gaps = [p for p in pieces if isinstance(p, _Uncertified)]
+    assert len(gaps) == 1 and gaps[0].lower < critical < gaps[0].upper
+    assert len(samples) > 2 * NODES
+
 
 def _with_in_plane_hz(sample, change):
     from cable_buoy_ros.physics import speed_table

@@ -91,8 +91,11 @@ BASE_WIDTH = 0.25
 """Width of the unrefined pieces [m/s], on a grid from 0 (the same for every order of
 building)."""
 
-MIN_WIDTH = BASE_WIDTH / 64
-"""Narrowest piece [m/s]; a piece that narrow and still not certified is left direct."""
+MIN_WIDTH = BASE_WIDTH / 256
+"""Narrowest piece [m/s]; a piece that narrow and still not certified is left direct.
+(Next to a jump of the full model's damping ratio where a mode's match switches between
+two damped roots of equal modal weight -- neutral or buoyant cables at 0.30 m/s -- the
+pieces certify at 1.6e-3 and 8e-4 m/s wide, not at 3.2e-3.)"""
 
 CHECK_POINTS = np.array([-1.0, -0.55, 0.05, 0.6, 1.0])
 """Where on a piece (-1 its lower end, 1 its upper end) the interpolant is checked."""
@@ -105,7 +108,7 @@ rounding."""
 BUILD_TOLERANCE = 1e-10
 """What the check points must meet: a tenth of TOLERANCE, for the speeds between them."""
 
-JUMP_SEARCH_WIDTH = 4 * MIN_WIDTH
+JUMP_SEARCH_WIDTH = BASE_WIDTH / 16
 """A piece this narrow that still fails is searched for a step of its damping ratios
 (:func:`_damping_step`) before it is halved again: a step is left to the direct
 computation within CRITICAL_GAP of it, not over MIN_WIDTH."""
@@ -115,6 +118,12 @@ _STEP_SIZE = 1e-6       # a relative change of a damping ratio over STEP_BRACKET
 CRITICAL_GAP = 1e-9
 """Relative distance from a critical-damping speed within which the fast path declines
 (and beyond which a square-root piece starts: see :func:`_critical_speed`)."""
+
+CROSSING_MIN_WIDTH = 1e-6
+"""Narrowest piece (relative to its speed) split at a critical-damping crossing: a ratio
+that touches 1 would otherwise cross it again and again where the direct computation's
+rounding decides the side, each split costing a bisection to a few ulp; a crossing in a
+narrower piece leaves it to the direct computation (it is narrower than MIN_WIDTH)."""
 
 STEP_BRACKET = CRITICAL_GAP / 4
 """How closely a step of the damping ratios is bracketed (relative): the sliver left direct
@@ -795,7 +804,7 @@ def _certified_pieces(system, settings, low: float, high: float,
         piece = _fit(system, settings, low, high, origin)
         if isinstance(piece, _Piece):
             pieces.append(piece)
-        elif isinstance(piece, _Crossing) and (
+        elif isinstance(piece, _Crossing) and high - low > CROSSING_MIN_WIDTH * high and (
                 critical := _critical_speed(system, settings, piece)):
             # the overdamped side in the variable sqrt(|V - critical|); the underdamped side
             # is smooth there and keeps the piece's variable (a second crossing in an

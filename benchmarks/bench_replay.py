@@ -2,7 +2,8 @@
 
     python benchmarks/bench_replay.py [--hours 24] [--models taut variable_tension]
                                       [--limit N] [--csv-only] [--topics NAME ...]
-                                      [--still] [--kept] [--profile] [--json FILE]
+                                      [--still] [--kept] [--build-workers N]
+                                      [--profile] [--json FILE]
 
 For each frequency model it writes a synthetic record (make-sample-bag, mcap),
 replays it into an output bag (the full node output, as the CLI does) and
@@ -20,6 +21,9 @@ physics, the monitor's decisions and status, serializing (cdr) and writing.
 ``--kept`` adds two CSV-only replays with a table store of their own (``table_store``):
 the first starts empty and keeps the tables it builds, the second starts from them (a
 re-run, or the next bag of an archive with the same parameter sets).
+``--build-workers N`` adds a CSV-only replay whose tables are built by N processes
+(``cable-buoy replay --build-workers N``), next to the CSV-only one (added with it): the
+same tables and CSV, the ratio of the two printed.
 ``--still`` adds, per model, the replay of a record as long whose currents all stay
 within the deadband (one analysis in all): what a message costs the replay besides its
 analysis (reading, the monitor's decisions, the diagnostics at 1 Hz, the CSV row).
@@ -85,13 +89,16 @@ def _still_bag(path: Path, hours: float) -> Path:
 
 def run(model: str, bag: Path, workdir: Path, profile: bool, csv_only: bool = False,
         trace: int = 0, topics: list[str] | None = None, still: Path | None = None,
-        kept: bool = False) -> dict:
+        kept: bool = False, build_workers: int = 1) -> dict:
     config = config_from_params_file(REPO / "config" / "table1.yaml")
     config.parameters["modes.model"] = model
     out = {}
     passes = [("with_output_bag", workdir / f"out_{model}", None, config)]
-    if csv_only:
+    if csv_only or build_workers > 1:
         passes.append(("csv_only", None, workdir / f"out_{model}.csv", config))
+    if build_workers > 1:
+        passes.append(("csv_build_workers", None, workdir / f"out_{model}_workers.csv",
+                       config))
     if kept:
         # a table store of its own, empty for the first pass: the second starts from it
         storing = dataclasses.replace(config, options={
@@ -108,7 +115,8 @@ def run(model: str, bag: Path, workdir: Path, profile: bool, csv_only: bool = Fa
         rss0 = _maxrss_kib()
         t0 = time.perf_counter()
         result = replay_bag(record, out_bag, pass_config, csv_path=csv_path, progress=False,
-                            overwrite=True)
+                            overwrite=True, build_workers=build_workers
+                            if label == "csv_build_workers" else 1)
         seconds = time.perf_counter() - t0
         out[label] = {
             "messages": result.messages_read,
@@ -125,6 +133,10 @@ def run(model: str, bag: Path, workdir: Path, profile: bool, csv_only: bool = Fa
             out[label]["output_bag_mib"] = round(size / 2**20, 1)
             import shutil
             shutil.rmtree(out_bag)
+    if build_workers > 1:
+        out["csv_build_workers"]["same_csv"] = (
+            (workdir / f"out_{model}.csv").read_bytes()
+            == (workdir / f"out_{model}_workers.csv").read_bytes())
     if trace:
         # Python allocations of a replay of the first ``trace`` messages (slow: tracemalloc)
         small = _limited_bag(bag, workdir / f"trace_{model}", trace)
@@ -178,6 +190,8 @@ def main(argv=None) -> int:
     parser.add_argument("--kept", action="store_true",
                         help="also time two CSV-only replays with a table store (table_store): "
                              "the first keeps its tables, the second starts from them")
+    parser.add_argument("--build-workers", type=int, default=1, metavar="N",
+                        help="also time a CSV-only replay whose tables N processes build")
     parser.add_argument("--tracemalloc", type=int, default=0, metavar="N",
                         help="also measure Python allocation peak on the first N messages")
     parser.add_argument("--json", help="write the results here")
@@ -199,7 +213,7 @@ def main(argv=None) -> int:
                                                     if args.limit else ""))
         for model in args.models:
             r = run(model, bag, workdir, args.profile, args.csv_only, args.tracemalloc,
-                    args.topics, still, args.kept)
+                    args.topics, still, args.kept, args.build_workers)
             results["models"][model] = r
             w = r["with_output_bag"]
             print(f"{model:17s} {w['messages_per_s']:9.0f} msg/s with output bag "
@@ -209,6 +223,12 @@ def main(argv=None) -> int:
             if "csv_only" in r:
                 print(f"{'':17s} {r['csv_only']['messages_per_s']:9.0f} msg/s CSV only "
                       f"({r['csv_only']['seconds']:.1f} s)")
+            if "csv_build_workers" in r:
+                b = r["csv_build_workers"]
+                print(f"{'':17s} {b['messages_per_s']:9.0f} msg/s CSV only, tables built by "
+                      f"{args.build_workers} processes ({b['seconds']:.1f} s: "
+                      f"{r['csv_only']['seconds'] / b['seconds']:.2f} times faster; "
+                      f"{'the same' if b['same_csv'] else 'a DIFFERENT'} CSV)")
             for label, what in (("csv_storing", "CSV only, keeping its tables (empty store)"),
                                 ("csv_from_kept", "CSV only, from the tables kept")):
                 if label in r:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import os
 import re
@@ -376,6 +377,8 @@ def test_other_user_errors_exit_2(bags, tmp_path):
         (["plot", bags["mcap"], "--out", tmp_path / "x.png"], "not an output bag"),
         (["make-sample-bag", tmp_path / "s", "--hours", "-1"], "positive"),
         (["replay", bags["mcap"]], "nothing to write"),
+        (["replay", bags["mcap"], "--csv", tmp_path / "x.csv", "--build-workers", "0"],
+         "--build-workers"),
     ]
     # independent processes: run side by side (each spends most of its second importing)
     with ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as pool:
@@ -387,7 +390,20 @@ def test_other_user_errors_exit_2(bags, tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.yaml", "exists"]
 
 
-def test_ctrl_c_leaves_nothing_behind(tmp_path):
+def _children(pid: int) -> set[int]:
+    """The processes ``pid`` started (Linux /proc)."""
+    children = set()
+    for task in Path(f"/proc/{pid}/task").glob("*"):
+        with contextlib.suppress(OSError):
+            children.update(map(int, (task / "children").read_text().split()))
+    return children
+
+
+@pytest.mark.parametrize("build_workers", [1, 2])
+def test_ctrl_c_leaves_nothing_behind(tmp_path, build_workers):
+    """Ctrl-C (SIGINT to the process group, as a terminal sends it): exit 130, no
+    traceback, no output, and no process of the table's builders left (with
+    ``--build-workers 2`` it lands while they build)."""
     bag = tmp_path / "long"
     write_sample_bag(bag, SampleRecordConfig(hours=6.0), storage="mcap")
     out_dir = tmp_path / "outputs"
@@ -395,20 +411,31 @@ def test_ctrl_c_leaves_nothing_behind(tmp_path):
     env = dict(os.environ)
     env["PYTHONPATH"] = str(REPO)
     process = subprocess.Popen(cli_command("replay", bag, out_dir / "out", "--csv",
-                                           out_dir / "out.csv"),
+                                           out_dir / "out.csv", "--build-workers",
+                                           str(build_workers)),
                                env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                               text=True)
-    # wait until it is writing (temporary outputs exist), then interrupt
+                               text=True, start_new_session=True)
+    # wait until it is writing (temporary outputs exist) and its builders run, then interrupt
     deadline = time.monotonic() + 30
     while not any(out_dir.iterdir()) and time.monotonic() < deadline:
         time.sleep(0.05)
     assert any(p.name.endswith(".partial") or ".partial" in p.name for p in out_dir.iterdir())
+    while build_workers > 1 and len(_children(process.pid)) < build_workers and \
+            time.monotonic() < deadline:
+        time.sleep(0.05)
+    children = _children(process.pid)
+    assert len(children) >= (build_workers if build_workers > 1 else 0)
     time.sleep(0.5)
-    process.send_signal(signal.SIGINT)
+    os.killpg(process.pid, signal.SIGINT)
     _, stderr = process.communicate(timeout=30)
     assert process.returncode == 130, stderr
     assert "Traceback" not in stderr
     assert list(out_dir.iterdir()) == []
+    deadline = time.monotonic() + 10
+    while any(Path(f"/proc/{child}").exists() for child in children) and \
+            time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(Path(f"/proc/{child}").exists() for child in children)
 
 
 def test_csv_without_output_bag_is_the_same_csv(bags, replayed, tmp_path):
@@ -482,6 +509,29 @@ def _worst_csv_difference(path_a: Path, path_b: Path) -> float:
                 continue
             worst = max(worst, abs(fx - fy) / max(abs(fx), 1e-300))
     return worst
+
+
+def test_tables_built_by_worker_processes_are_those_one_process_builds(bags, tmp_path):
+    """``build_workers`` (``--build-workers N``): the record's three tables built by two
+    spawned processes are the ones the replay's own process builds, bit for bit, and so
+    is the CSV."""
+    config = config_from_params_file(PARAMS)
+    config.parameters["modes.model"] = "variable_tension"
+    for name, workers in (("one", 1), ("two", 2)):
+        config.options["table_store"] = str(tmp_path / name)
+        result = replay_bag(bags["mcap"], None, config, csv_path=tmp_path / f"{name}.csv",
+                            build_workers=workers)
+        assert result.table_store_problems == []
+    assert (tmp_path / "one.csv").read_bytes() == (tmp_path / "two.csv").read_bytes()
+    files = {name: sorted((tmp_path / name).glob("*.npz")) for name in ("one", "two")}
+    assert [p.name for p in files["one"]] == [p.name for p in files["two"]]
+    assert len(files["one"]) == 3
+    for one, two in zip(files["one"], files["two"]):
+        with np.load(one) as a, np.load(two) as b:
+            assert sorted(a.files) == sorted(b.files)
+            assert any(key.endswith(".coefficients") for key in a.files)
+            for key in a.files:
+                assert np.array_equal(a[key], b[key], equal_nan=True), (one.name, key)
 
 
 def test_a_kept_table_spares_the_next_replay_its_building(bags, tmp_path, monkeypatch):

@@ -284,6 +284,32 @@ def test_a_crossing_in_a_piece_narrower_than_the_guard_is_left_direct(monkeypatc
     assert len(samples) > 2 * NODES
 
 
+def test_a_table_built_by_worker_processes_is_the_one_built_here():
+    """SpeedTable's ``workers``: the full model's pieces through two critical speeds (square
+    root pieces, rounding probes) computed by a pool of two spawned processes, one BLAS
+    thread each as here, are those this process computes, bit for bit."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+    from cable_buoy_ros.monitor.threads import limit_blas_threads
+    from cable_buoy_ros.physics import speed_table
+
+    system = replace(TABLE1, buoy=replace(TABLE1.buoy, mass=80.0))
+    settings = AnalysisSettings(model="full")
+    with limit_blas_threads(1):
+        here = speed_table._certified_pieces(system, settings, 1.070, 1.085)
+    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn"),
+                             initializer=limit_blas_threads, initargs=(1,)) as pool:
+        there = speed_table._certified_pieces(system, settings, 1.070, 1.085,
+                                              workers=pool.map)
+    assert sum(getattr(p, "origin", None) is not None for p in here) >= 2
+    assert [(type(p), p.lower, p.upper, getattr(p, "origin", None)) for p in here] == \
+        [(type(p), p.lower, p.upper, getattr(p, "origin", None)) for p in there]
+    for a, b in zip(here, there):
+        if isinstance(a, speed_table._Piece):
+            assert np.array_equal(a.coefficients, b.coefficients)
+            assert a.margin == b.margin
+
+
 def _with_in_plane_hz(sample, change):
     from cable_buoy_ros.physics import speed_table
     return speed_table._Sample(sample.speed, sample.equilibrium, sample.modal,

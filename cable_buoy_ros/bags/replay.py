@@ -79,7 +79,8 @@ from cable_buoy_ros.bags.bag_io import (BagError, BagReader, BagWriter, STORAGE_
                      qos_latched)
 from cable_buoy_ros.monitor.monitor import OPTION_SPECS, Monitor, check_node_parameters
 from cable_buoy_ros.monitor.table_store import TableStore, store_for
-from cable_buoy_ros.monitor.threads import DEFAULT_BLAS_THREADS, limit_blas_threads
+from cable_buoy_ros.monitor.threads import (DEFAULT_BLAS_THREADS, limit_blas_threads,
+                                            table_builders)
 from cable_buoy_ros.physics import InfeasibleSystemError, ParameterError
 
 __all__ = ["ReplayConfig", "ReplayResult", "Replayer", "BatchedAnalyze", "replay_bag",
@@ -223,14 +224,16 @@ class BatchedAnalyze:
     anything else (a re-analysis after a parameter update, a batch that
     failed because one current was infeasible) is computed on the spot by
     :func:`physics.analyze`, errors included.  The monitor keeps making
-    every decision.
+    every decision.  ``workers`` evaluates the direct computations of a table's build
+    (:class:`physics.SpeedTable`'s; :func:`table_builders`).
     """
 
-    def __init__(self, store: TableStore | None = None) -> None:
+    def __init__(self, store: TableStore | None = None, workers: Callable = map) -> None:
         self._for: tuple | None = None
         self._ready: dict[tuple[float, float], Any] = {}
         self._demand: physics.TableOnDemand | None = None
         self._store = store
+        self._workers = workers
         self._kept: tuple = (0, {})   # what the store has of the table in use (see keep)
 
     def prepare(self, system, settings, currents: list[tuple[float, float]]) -> None:
@@ -241,7 +244,7 @@ class BatchedAnalyze:
             if self._store is not None and settings.model != "taut":
                 stored = self._store.load(system, settings)
             self._kept = (0, {}) if stored is None else _kept_state(stored)
-            self._demand = physics.TableOnDemand(system, settings, stored)
+            self._demand = physics.TableOnDemand(system, settings, stored, self._workers)
         self._for = (system, settings)
         self._ready = {}
         if not currents:
@@ -309,16 +312,17 @@ class Replayer:
     ``(monitor, now_ns, cause, outcome, east, north, update)`` after every current and
     parameter re-analysis (the CSV's rows).  With ``publish=False`` the publications are
     counted (:attr:`published`) but not encoded: a CSV-only replay does not pay
-    for output nobody reads.
+    for output nobody reads.  ``workers`` builds the fast path's tables
+    (:class:`BatchedAnalyze`).
     """
 
     def __init__(self, config: ReplayConfig, row: Callable[..., None] | None = None,
-                 publish: bool = True) -> None:
+                 publish: bool = True, workers: Callable = map) -> None:
         self.config = config
         self.row = row
         self.publish = publish
         try:
-            self.analyze = BatchedAnalyze(_table_store(config.options))
+            self.analyze = BatchedAnalyze(_table_store(config.options), workers)
             self.monitor = Monitor(config.parameters, config.options, start_ns=0,
                                    node_name=config.node_name, namespace=config.namespace,
                                    analyze=self.analyze)
@@ -602,7 +606,7 @@ def replay_bag(in_bag: str | os.PathLike, out_bag: str | os.PathLike | None,
                config: ReplayConfig | None = None, *, csv_path: str | os.PathLike | None = None,
                storage: str | None = None, progress: bool | None = None,
                overwrite: bool = False, copy_inputs: bool = True,
-               compress: bool = False,
+               compress: bool = False, build_workers: int = 1,
                on_progress: Callable[[int, int], None] | None = None) -> ReplayResult:
     """Replay ``in_bag`` into ``out_bag`` (and/or ``csv_path``); see the module doc.
 
@@ -611,7 +615,9 @@ def replay_bag(in_bag: str | os.PathLike, out_bag: str | os.PathLike | None,
     counts what it would have written.  ``config.topics`` chooses the outputs written
     (default: all the node publishes).  ``on_progress(done, total)`` is called after
     every chunk of messages (the archive replay reports it across workers); ``progress``
-    is the terminal progress bar.  Raises BagError (one line) for an unreadable, corrupt,
+    is the terminal progress bar.  ``build_workers`` processes build the fast path's tables
+    (:func:`table_builders`: the same tables, sooner on several cores; 1, the default, builds
+    them in this process).  Raises BagError (one line) for an unreadable, corrupt,
     truncated, empty or wrong-typed bag or an invalid configuration; no
     output exists afterwards in that case.
     """
@@ -636,8 +642,9 @@ def replay_bag(in_bag: str | os.PathLike, out_bag: str | os.PathLike | None,
         n = 0
         with contextlib.ExitStack() as stack:
             stack.callback(progress_bar.close)
-            stack.enter_context(limit_blas_threads(
-                config.options.get("blas_threads", DEFAULT_BLAS_THREADS)))
+            blas_threads = config.options.get("blas_threads", DEFAULT_BLAS_THREADS)
+            stack.enter_context(limit_blas_threads(blas_threads))
+            workers = stack.enter_context(table_builders(build_workers, blas_threads))
             collect_garbage = stack.enter_context(_collection_per_chunk())
             writer = None
             if out_bag is not None:
@@ -650,7 +657,7 @@ def replay_bag(in_bag: str | os.PathLike, out_bag: str | os.PathLike | None,
                     for topic in inputs:
                         writer.add_topic(topic, topics[topic], reader.offered_qos(topic))
 
-            replayer = Replayer(config, publish=writer is not None)
+            replayer = Replayer(config, publish=writer is not None, workers=workers)
             # pieces built are kept even if the replay fails: they stay right
             stack.callback(replayer.analyze.keep)
             if csv_path is not None:

@@ -1,4 +1,5 @@
-"""How many BLAS threads the monitor's computation uses (node, replay and CLI alike).
+"""How many BLAS threads the monitor's computation uses (node, replay and CLI alike), and
+the processes that may build a speed table beside it (:func:`table_builders`).
 
 The eigenproblems of one update are at most a few hundred rows: more BLAS threads
 only add jitter and take cores that belong to the other nodes of an onboard
@@ -15,13 +16,19 @@ imported numpy first (an environment variable read at numpy's import does not).
 
 from __future__ import annotations
 
+import contextlib
+import multiprocessing
+import signal
+from concurrent.futures import ProcessPoolExecutor
+from typing import Callable, Iterator
+
 # threadpoolctl limits only the libraries loaded when it is called: load numpy's and
 # scipy's BLAS (two OpenBLAS builds in the wheels) before any limit is set.
 import numpy  # noqa: F401
 import scipy.linalg  # noqa: F401
 from threadpoolctl import threadpool_limits
 
-__all__ = ["DEFAULT_BLAS_THREADS", "limit_blas_threads"]
+__all__ = ["DEFAULT_BLAS_THREADS", "limit_blas_threads", "table_builders"]
 
 DEFAULT_BLAS_THREADS = 1
 
@@ -33,3 +40,32 @@ def limit_blas_threads(threads: int = DEFAULT_BLAS_THREADS) -> threadpool_limits
     previous limits on exit; otherwise the limit stays for the process.
     """
     return threadpool_limits(limits=None if threads == 0 else int(threads), user_api="blas")
+
+
+@contextlib.contextmanager
+def table_builders(processes: int = 1,
+                   blas_threads: int = DEFAULT_BLAS_THREADS) -> Iterator[Callable]:
+    """The ``workers`` of a speed table's build (:class:`cable_buoy_ros.physics.SpeedTable`):
+    the built-in ``map`` for one process, else the ``map`` of a pool of ``processes``
+    processes, shut down on exit (the calls not started are cancelled).
+
+    The processes are spawned (a fork would copy this process's threads' locks, OpenBLAS's
+    among them) and each limited to ``blas_threads``, as this process is, so the table is
+    the one a single process builds, bit for bit.  They ignore SIGINT: Ctrl-C reaches the
+    whole process group, and this process alone handles it.  Not for a daemonic process (a
+    Dask worker's): it cannot have children.
+    """
+    if processes <= 1:
+        yield map
+        return
+    pool = ProcessPoolExecutor(processes, mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_start_table_builder, initargs=(blas_threads,))
+    try:
+        yield pool.map
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _start_table_builder(blas_threads: int) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    limit_blas_threads(blas_threads)

@@ -64,8 +64,10 @@ table gives the same answers however it was filled.
 from __future__ import annotations
 
 import bisect
+import functools
 import math
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -257,6 +259,15 @@ class SpeedTable:
     ----------
     system : SystemParameters
     settings : AnalysisSettings
+    workers : map-like callable, optional
+        How the independent direct computations of the build are evaluated, as scipy's
+        ``workers``: ``workers(function, speeds)``, the results in order -- a piece's
+        nodes, then its check points and rounding probes, and the scan for the mode-count
+        levels.  The built-in ``map`` (the default) computes them in this process; a
+        process pool's ``map`` spreads them over its processes, and gives the same table
+        bit for bit where its processes use as many BLAS threads (one, the product's
+        default).  The bisections for critical speeds and steps stay sequential.  The
+        attribute of the same name can be changed later (a table loaded from a store).
 
     Raises
     ------
@@ -264,13 +275,17 @@ class SpeedTable:
         If the system has no taut equilibrium at any speed (B - W <= m_e g L).
     """
 
-    def __init__(self, system: SystemParameters, settings: AnalysisSettings) -> None:
+    def __init__(self, system: SystemParameters, settings: AnalysisSettings,
+                 workers: Callable = map) -> None:
         system.check_feasible()
         top_speed = _laydown_speed(system)
-        self._start(system, settings, top_speed, _count_changes(system, settings, top_speed))
+        self._start(system, settings, top_speed,
+                    _count_changes(system, settings, top_speed, workers), workers)
 
-    def _start(self, system, settings, top_speed: float, breakpoints: list) -> None:
+    def _start(self, system, settings, top_speed: float, breakpoints: list,
+               workers: Callable = map) -> None:
         self.system, self.settings = system, settings
+        self.workers = workers
         self.top_speed, self.breakpoints = top_speed, breakpoints
         edges = sorted(set(np.arange(0.0, self.top_speed, BASE_WIDTH).tolist())
                        | set(self.breakpoints) | {self.top_speed})
@@ -404,7 +419,8 @@ class SpeedTable:
         """Build and certify base piece ``index`` (halving where needed); idempotent."""
         if index in self._built:
             return
-        pieces = _certified_pieces(self.system, self.settings, *self.base_pieces[index])
+        pieces = _certified_pieces(self.system, self.settings, *self.base_pieces[index],
+                                   workers=self.workers)
         self._piece_lowers[index] = [p.lower for p in pieces]
         self._built[index] = pieces
 
@@ -472,13 +488,19 @@ class TableOnDemand:
         A table of this parameter set kept from before (:meth:`SpeedTable.from_arrays`):
         started already, its built pieces answer at once and the others are built by the
         rule.
+    workers : map-like callable, optional
+        How the table's direct computations are evaluated (:class:`SpeedTable`'s; it is
+        given to ``table`` too).
     """
 
     def __init__(self, system: SystemParameters, settings: AnalysisSettings,
-                 table: SpeedTable | None = None) -> None:
+                 table: SpeedTable | None = None, workers: Callable = map) -> None:
         if table is not None and (table.system, table.settings) != (system, settings):
             raise ValueError("the table is for another system or settings")
         self.system, self.settings = system, settings
+        self.workers = workers
+        if table is not None:
+            table.workers = workers
         self.table: SpeedTable | None = table
         """The table (None before :data:`PIECE_AFTER` currents, and for taut)."""
         self._seen = 0
@@ -494,7 +516,7 @@ class TableOnDemand:
         self._seen += len(speeds)
         if (self.table is None and self.settings.model != "taut"
                 and self._seen >= PIECE_AFTER):
-            self.table = SpeedTable(self.system, self.settings)
+            self.table = SpeedTable(self.system, self.settings, self.workers)
         table = self.table
         if table is not None:
             met = table.currents_met
@@ -540,13 +562,13 @@ def _solved_count(system, settings, speed) -> int:
                                                           sources))
 
 
-def _count_changes(system, settings, top_speed) -> list[float]:
-    """Speeds where the solved mode count changes, to 1e-13 (a scan at _SCAN_STEP, then
-    bisection)."""
+def _count_changes(system, settings, top_speed, workers=map) -> list[float]:
+    """Speeds where the solved mode count changes, to 1e-13 (a scan at _SCAN_STEP by
+    ``workers``, then bisection)."""
     if settings.model == "taut":
         return []
     grid = np.append(np.arange(0.0, top_speed, _SCAN_STEP), top_speed).tolist()
-    counts = [_solved_count(system, settings, speed) for speed in grid]
+    counts = list(workers(functools.partial(_solved_count, system, settings), grid))
     changes = []
     for (low, high), (before, after) in zip(zip(grid, grid[1:]), zip(counts, counts[1:])):
         if before == after:
@@ -697,7 +719,8 @@ def _aligned(samples):
     return aligned
 
 
-def _fit(system, settings, low, high, origin=None) -> _Piece | _Crossing | None:
+def _fit(system, settings, low, high, origin=None, workers=map
+         ) -> _Piece | _Crossing | None:
     """The certified piece on [low, high] (in the variable sqrt(|V - origin|) with an
     ``origin``), or where a damping ratio crosses critical damping between its nodes, or
     None if it misses the tolerance.
@@ -706,17 +729,19 @@ def _fit(system, settings, low, high, origin=None) -> _Piece | _Crossing | None:
     points miss BUILD_TOLERANCE without it; a piece whose check points miss by far more
     than any rounding (``_FAR_MISS``) fails without it, and one whose damping ratios jump
     between its nodes fails on them alone: most pieces pass or fail on 21 direct updates
-    or fewer instead of 26.
+    or fewer instead of 26.  The samples of each of those three stages are computed by
+    ``workers`` (see SpeedTable).
     """
     node_speeds = _speeds(low, high, _NODE_X, origin).tolist()
     check_speeds = _speeds(low, high, CHECK_POINTS, origin).tolist()
     count, needed = _levels(system, settings, low, high)
+    sample = functools.partial(_sample, system, settings, count=count, needed=needed)
     try:
-        samples = [_sample(system, settings, speed, count, needed) for speed in node_speeds]
+        samples = list(workers(sample, node_speeds))
         jump = _damping_jump(samples)
         if jump is not None:
             return jump or None
-        samples += [_sample(system, settings, speed, count, needed) for speed in check_speeds]
+        samples += workers(sample, check_speeds)
     except InfeasibleSystemError:
         return None
     samples = _aligned(samples)
@@ -745,9 +770,9 @@ def _fit(system, settings, low, high, origin=None) -> _Piece | _Crossing | None:
         # far the direct computation differs from itself there
         steps = [speed * _ROUNDING_STEP + _ROUNDING_STEP for speed in check_speeds]
         try:
-            probes = [_sample(system, settings, speed + step if speed + step <= high
-                              else speed - step, count, needed)
-                      for speed, step in zip(check_speeds, steps)]
+            probes = list(workers(sample, [speed + step if speed + step <= high
+                                           else speed - step
+                                           for speed, step in zip(check_speeds, steps)]))
         except InfeasibleSystemError:
             return None
         probes = np.array([_row(layout, sample, windows, published)
@@ -793,15 +818,15 @@ def _damping_jump(samples) -> _Crossing | bool | None:
 
 
 def _certified_pieces(system, settings, low: float, high: float,
-                      origin: float | None = None) -> list:
+                      origin: float | None = None, workers: Callable = map) -> list:
     """[low, high] (fitted in sqrt(|V - origin|) if given) as certified pieces and the
     slivers left uncertified, in order: halved where a fit fails, split at a critical-damping
-    speed or a step of the damping ratios."""
+    speed or a step of the damping ratios; the fits' samples computed by ``workers``."""
     pieces = []
     pending = [(low, high, origin)]
     while pending:
         low, high, origin = pending.pop()
-        piece = _fit(system, settings, low, high, origin)
+        piece = _fit(system, settings, low, high, origin, workers)
         if isinstance(piece, _Piece):
             pieces.append(piece)
         elif isinstance(piece, _Crossing) and high - low > CROSSING_MIN_WIDTH * high and (

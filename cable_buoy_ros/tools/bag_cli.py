@@ -34,6 +34,16 @@ def _positive(text: str) -> float:
     return value
 
 
+def _positive_integer(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1: {text!r}")
+    return value
+
+
 def _fail(command: str, error: BaseException) -> int:
     text = " ".join(str(error).split()) or type(error).__name__
     print(f"cable-buoy {command}: error: {text}", file=sys.stderr)
@@ -100,7 +110,7 @@ def _replay(args) -> int:
         raise BagError("nothing to write: give OUT_BAG, --csv FILE or both")
     result = replay_bag(args.in_bag, args.out_bag, config, csv_path=args.csv,
                         storage=args.storage, progress=args.progress, overwrite=args.force,
-                        compress=args.compress)
+                        compress=args.compress, build_workers=args.build_workers)
     for problem in result.table_store_problems:
         print(f"cable-buoy replay: warning: {problem}", file=sys.stderr)
     outcomes = ", ".join(f"{k} {v}" for k, v in sorted(result.outcomes.items()))
@@ -191,6 +201,9 @@ def register(subparsers) -> None:
                    help="keep the fast path's tables in DIR, one file per parameter set, and "
                         "start from those kept there (default: the params file's table_store; "
                         "none)")
+    p.add_argument("--build-workers", type=_positive_integer, default=1, metavar="N",
+                   help="processes building the fast path's tables (the same tables, "
+                        "sooner on several cores; default 1: in this process)")
     p.add_argument("--current-topic", default="/current")
     p.add_argument("--parameters-topic", default="/buoy_parameters")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,

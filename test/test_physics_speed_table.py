@@ -268,8 +268,8 @@ def test_a_crossing_in_a_piece_narrower_than_the_guard_is_left_direct(monkeypatc
     assert isinstance(crossing, speed_table._Crossing)
     critical = speed_table._critical_speed(system, settings, crossing)
     sample, samples = speed_table._sample, []
-    monkeypatch.setattr(speed_table, "_sample", lambda *args: samples.append(args[2])
-                        or sample(*args))
+    monkeypatch.setattr(speed_table, "_sample", lambda *args, **kwargs:
+                        samples.append(args[2]) or sample(*args, **kwargs))
     half = 0.4 * CROSSING_MIN_WIDTH * critical
     pieces = speed_table._certified_pieces(system, settings, critical - half, critical + half)
     assert [(type(p), p.lower, p.upper) for p in pieces] == [

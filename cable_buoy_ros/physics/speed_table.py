@@ -735,13 +735,13 @@ def _fit(system, settings, low, high, origin=None, workers=map
     node_speeds = _speeds(low, high, _NODE_X, origin).tolist()
     check_speeds = _speeds(low, high, CHECK_POINTS, origin).tolist()
     count, needed = _levels(system, settings, low, high)
-    sample = functools.partial(_sample, system, settings, count=count, needed=needed)
+    sample_at = functools.partial(_sample, system, settings, count=count, needed=needed)
     try:
-        samples = list(workers(sample, node_speeds))
+        samples = list(workers(sample_at, node_speeds))
         jump = _damping_jump(samples)
         if jump is not None:
             return jump or None
-        samples += workers(sample, check_speeds)
+        samples += workers(sample_at, check_speeds)
     except InfeasibleSystemError:
         return None
     samples = _aligned(samples)
@@ -770,9 +770,9 @@ def _fit(system, settings, low, high, origin=None, workers=map
         # far the direct computation differs from itself there
         steps = [speed * _ROUNDING_STEP + _ROUNDING_STEP for speed in check_speeds]
         try:
-            probes = list(workers(sample, [speed + step if speed + step <= high
-                                           else speed - step
-                                           for speed, step in zip(check_speeds, steps)]))
+            probes = list(workers(sample_at, [speed + step if speed + step <= high
+                                              else speed - step
+                                              for speed, step in zip(check_speeds, steps)]))
         except InfeasibleSystemError:
             return None
         probes = np.array([_row(layout, sample, windows, published)

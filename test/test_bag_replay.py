@@ -403,7 +403,8 @@ def _children(pid: int) -> set[int]:
 def test_ctrl_c_leaves_nothing_behind(tmp_path, build_workers):
     """Ctrl-C (SIGINT to the process group, as a terminal sends it): exit 130, no
     traceback, no output, and no process of the table's builders left (with
-    ``--build-workers 2`` it lands while they build)."""
+    ``--build-workers 2`` it lands as soon as they are started, while they import: they
+    must not take it)."""
     bag = tmp_path / "long"
     write_sample_bag(bag, SampleRecordConfig(hours=6.0), storage="mcap")
     out_dir = tmp_path / "outputs"
@@ -415,7 +416,7 @@ def test_ctrl_c_leaves_nothing_behind(tmp_path, build_workers):
                                            str(build_workers)),
                                env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                text=True, start_new_session=True)
-    # wait until it is writing (temporary outputs exist) and its builders run, then interrupt
+    # wait until it is writing (temporary outputs exist) and its builders exist, interrupt
     deadline = time.monotonic() + 30
     while not any(out_dir.iterdir()) and time.monotonic() < deadline:
         time.sleep(0.05)
@@ -425,7 +426,8 @@ def test_ctrl_c_leaves_nothing_behind(tmp_path, build_workers):
         time.sleep(0.05)
     children = _children(process.pid)
     assert len(children) >= (build_workers if build_workers > 1 else 0)
-    time.sleep(0.5)
+    if build_workers == 1:
+        time.sleep(0.5)
     os.killpg(process.pid, signal.SIGINT)
     _, stderr = process.communicate(timeout=30)
     assert process.returncode == 130, stderr

@@ -50,22 +50,25 @@ def table_builders(processes: int = 1,
     processes, shut down on exit (the calls not started are cancelled).
 
     The processes are spawned (a fork would copy this process's threads' locks, OpenBLAS's
-    among them) and each limited to ``blas_threads``, as this process is, so the table is
-    the one a single process builds, bit for bit.  They ignore SIGINT: Ctrl-C reaches the
-    whole process group, and this process alone handles it.  Not for a daemonic process (a
-    Dask worker's): it cannot have children.
+    among them), all at once, and each limited to ``blas_threads``, as this process is, so
+    the table is the one a single process builds, bit for bit.  They are started with
+    SIGINT blocked, which they keep: Ctrl-C reaches the whole process group, and this
+    process alone handles it, whenever it comes (even while they import).  Not for a
+    daemonic process (a Dask worker's): it cannot have children.
     """
     if processes <= 1:
         yield map
         return
     pool = ProcessPoolExecutor(processes, mp_context=multiprocessing.get_context("spawn"),
-                               initializer=_start_table_builder, initargs=(blas_threads,))
+                               initializer=limit_blas_threads, initargs=(blas_threads,))
     try:
+        # each call starts a process while none is idle: all of them, now, with the mask
+        blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            for _ in range(processes):
+                pool.submit(int)
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
         yield pool.map
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
-
-
-def _start_table_builder(blas_threads: int) -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    limit_blas_threads(blas_threads)

@@ -198,16 +198,20 @@ class NodeProcess:
         return self.returncode
 
     def stop(self, sig: int = signal.SIGINT, timeout: float = STOP_TIMEOUT) -> int:
-        """Send ``sig`` and wait for the exit; kill (and fail) if it does not exit."""
+        """Send ``sig`` and wait for the exit; kill (and fail, with the stacks of its threads
+        that SIGUSR1 makes the node print) if it does not exit."""
         if self.running():
             self.process.send_signal(sig)
             try:
                 self.process.wait(timeout=timeout)
             except subprocess.TimeoutExpired:
+                self.process.send_signal(signal.SIGUSR1)
+                time.sleep(1.0)
                 self.process.kill()
                 self.process.wait()
-                raise AssertionError(f"node did not exit within {timeout} s of signal {sig}:\n"
-                                     + self.output()[-3000:])
+                raise AssertionError(f"node did not exit within {timeout} s of signal {sig} "
+                                     f"(its threads' stacks at the end):\n"
+                                     + self.output()[-8000:])
         self.returncode = self.process.returncode
         return self.returncode
 

@@ -187,3 +187,19 @@ def test_clean_exit_on_signal_while_busy(ros, ros_domain, monitor_io, launch_nod
     output = node.output()
     assert code == 0, output[-3000:]
     assert "Traceback" not in output, output[-3000:]
+
+
+def test_sigusr1_prints_every_threads_stack_and_the_node_goes_on(ros, monitor_io,
+                                                                  launch_node):
+    """``kill -USR1``: the stacks of the node's threads on stderr (its executor, the analysis
+    worker, the fast path's preparer), and the node still answers; SIGINT then exits 0."""
+    node = launch_node()
+    node.process.send_signal(signal.SIGUSR1)
+    ros.spin_until(lambda: node.stderr().count("(most recent call first)") >= 3, 10,
+                   "the threads' stacks")
+    stacks = node.stderr()
+    assert "mooring_monitor.py" in stacks and "_run" in stacks, stacks[-3000:]
+    assert node.running()
+    monitor_io.send_current(0.4, 0.0, 1 * S)
+    monitor_io.wait_outputs(1 * S)
+    assert node.stop(signal.SIGINT) == 0

@@ -75,6 +75,7 @@ SIGTERM exit cleanly with status 0.
 from __future__ import annotations
 
 import contextlib
+import faulthandler
 import math
 import os
 import signal
@@ -448,6 +449,8 @@ def main(args=None) -> int:
     # the parent (a background job) stays ignored.
     if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
         signal.signal(signal.SIGINT, lambda signum, frame: None)
+    # a node that seems hung: ``kill -USR1 PID`` prints every thread's Python stack to stderr
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     rclpy.init(args=args)
     # The fast path's preparing thread is pure Python much of the time; with CPython's
     # default 5 ms switch interval the executor would wait up to that long at every one of

@@ -17,9 +17,7 @@ imported numpy first (an environment variable read at numpy's import does not).
 from __future__ import annotations
 
 import contextlib
-import multiprocessing
 import signal
-from concurrent.futures import ProcessPoolExecutor
 from typing import Callable, Iterator
 
 # threadpoolctl limits only the libraries loaded when it is called: load numpy's and
@@ -59,6 +57,10 @@ def table_builders(processes: int = 1,
     if processes <= 1:
         yield map
         return
+    # imported here: the node, which never builds with processes, does not load them
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
     pool = ProcessPoolExecutor(processes, mp_context=multiprocessing.get_context("spawn"),
                                initializer=limit_blas_threads, initargs=(blas_threads,))
     try:

@@ -106,6 +106,7 @@ def test_errors_are_one_line_exit_2(tmp_path):
         assert_one_line_error(result, *words)
     assert not (tmp_path / "no").exists()
 
+
 def test_analyze_json_has_damping_ratios_aligned_with_the_frequencies():
     full = json.loads(run("analyze", "--current", "1.0", "--json").stdout)
     assert full["model"] == "full"                        # the default

@@ -520,6 +520,7 @@ def test_track_modes_is_the_best_assignment_by_exhaustive_search():
         expected[expected == 0] = previous_ids.max() + 1 + np.arange(np.sum(expected == 0))
         np.testing.assert_array_equal(track_modes(previous_ids, previous, current), expected)
 
+
 # ----------------------------------------------------------- the analysis hook
 def test_analyze_full_publishes_the_full_model_and_screens_with_the_same_spectrum():
     settings = AnalysisSettings(model="full", mode_count=8)

@@ -202,7 +202,6 @@ def test_fast_path_through_critical_damping():
     assert len(refused) <= 0.05 * len(speeds), refused
 
 
-
 @pytest.mark.parametrize("changes, low, high, gaps", [
     # buoy 80 kg: a mode becomes overdamped at 1.0717 m/s and out-of-plane mode 3 at
     # 1.0779 m/s, inside the first one's square-root piece
@@ -254,6 +253,7 @@ def test_fast_path_through_a_second_crossing_and_a_step_with_drift(changes, low,
             [a.classification for a in direct.shedding]
     assert max(worst.values()) <= 1e-9, worst
     assert len(refused) <= 2, refused
+
 
 def test_a_crossing_in_a_piece_narrower_than_the_guard_is_left_direct(monkeypatch):
     """A piece narrower than CROSSING_MIN_WIDTH whose nodes cross critical damping is left

@@ -513,11 +513,15 @@ def match_modes(previous_shapes, shapes) -> np.ndarray:
     Through curve veering the shapes exchange with the frequencies, so the
     mode keeps its identity where its number changes.
     """
-    mac = modal_assurance(previous_shapes, shapes)
-    rows, columns = linear_sum_assignment(mac, maximize=True)
-    matched = np.full(mac.shape[0], -1, dtype=int)
+    rows, columns = _pairs(previous_shapes, shapes)
+    matched = np.full(len(previous_shapes), -1, dtype=int)
     matched[rows] = columns
     return matched
+
+
+def _pairs(previous_shapes, shapes) -> tuple[np.ndarray, np.ndarray]:
+    """(previous, current) indices of the pairing of :func:`match_modes`, unpadded."""
+    return linear_sum_assignment(modal_assurance(previous_shapes, shapes), maximize=True)
 
 
 def track_modes(previous_ids, previous_shapes, shapes) -> np.ndarray:
@@ -530,9 +534,7 @@ def track_modes(previous_ids, previous_shapes, shapes) -> np.ndarray:
     frequency where it was first seen.
     """
     previous_ids = np.asarray(previous_ids, dtype=int)
-    # the pairs of match_modes, without its -1 padding: once per update and family
-    rows, columns = linear_sum_assignment(modal_assurance(previous_shapes, shapes),
-                                          maximize=True)
+    rows, columns = _pairs(previous_shapes, shapes)    # once per update and family
     ids = np.zeros(len(shapes), dtype=int)
     ids[columns] = previous_ids[rows]
     if len(columns) < len(ids):

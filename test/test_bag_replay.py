@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import dataclasses
+import math
 import os
 import re
 import shutil
@@ -232,6 +234,56 @@ def test_csv_columns_and_rows(replayed):
     assert np.allclose(speed, np.hypot(east, north), rtol=1e-8)
     f1 = np.array([float(r["in_plane_hz_1"]) for r in rows])
     assert np.all((f1 > 0.03) & (f1 < 0.1))
+
+
+def test_csv_cells_before_an_analysis_and_across_mode_count_changes(tmp_path):
+    """The CSV keeps the initial mode count's columns: a later count's frequencies are cut
+    or left empty, each the direct analysis's; a row before any analysis has no analysis
+    cells.  As :mod:`csv` reads them back."""
+    from cable_buoy_ros.bags.sample_bag import current_message, params_message
+    from cable_buoy_ros import physics
+    bag, t0 = tmp_path / "counts", 1_717_200_000 * S
+    inputs = [("/current", (math.nan, 0.1)), ("/current", (0.4, 0.1)),
+              ("/buoy_parameters", "modes.count: 3"), ("/current", (0.6, 0.2)),
+              ("/buoy_parameters", "modes.count: 8"), ("/current", (0.8, -0.3))]
+    with BagWriter(bag, "mcap") as w:
+        w.add_topic("/current", "geometry_msgs/msg/TwistStamped", qos_sensor_data())
+        w.add_topic("/buoy_parameters", "std_msgs/msg/String")
+        for k, (topic, value) in enumerate(inputs):
+            t = t0 + k * S
+            w.write(topic, t, current_message(t, *value) if topic == "/current"
+                    else params_message(value))
+    config = config_from_params_file(PARAMS)
+    replay_bag(bag, None, config, csv_path=tmp_path / "counts.csv")
+    with (tmp_path / "counts.csv").open(newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    assert [(r["cause"], r["outcome"]) for r in rows] == [
+        ("current", "rejected"), ("current", "ok"), ("parameters", "ok"), ("current", "ok"),
+        ("parameters", "ok"), ("current", "ok")]
+    frequency_columns = [f"{family}_hz_{k}" for family in ("in_plane", "out_of_plane")
+                         for k in range(1, 7)]
+    analysis_columns = ["analysis_stamp", "tension_buoy", "tension_anchor",
+                        "angle_buoy_deg", "angle_anchor_deg"] + frequency_columns
+    assert all(rows[0][c] == "" for c in analysis_columns)
+    # rejected, so still none received: STALE outranks the ERROR
+    assert rows[0]["viv_state"] == "clear" and rows[0]["status_level"] == "3"
+    system, settings = physics.system_from_mapping(config.parameters), \
+        physics.settings_from_mapping(config.parameters)
+    for row, current, count in ((rows[1], (0.4, 0.1), 6), (rows[3], (0.6, 0.2), 3),
+                                (rows[5], (0.8, -0.3), 8)):
+        direct = physics.analyze(system, *current,
+                                 dataclasses.replace(settings, mode_count=count))
+        for family, hz in (("in_plane", direct.in_plane_hz),
+                           ("out_of_plane", direct.out_of_plane_hz)):
+            cells = [row[f"{family}_hz_{k}"] for k in range(1, 7)]
+            shown = min(count, 6)
+            assert cells[shown:] == [""] * (6 - shown)
+            np.testing.assert_allclose([float(c) for c in cells[:shown]], hz[:6],
+                                       rtol=1e-9)
+        assert float(row["tension_buoy"]) == pytest.approx(
+            float(direct.equilibrium.tension_at_buoy), rel=1e-9)
+        assert float(row["analysis_stamp"]) == pytest.approx(float(row["time"]))
+    assert "in_plane_hz_7" not in rows[5]
 
 
 def test_plot_from_bag_and_csv(replayed, tmp_path):

@@ -57,7 +57,6 @@ Ctrl-C).
 from __future__ import annotations
 
 import contextlib
-import csv
 import functools
 import gc
 import io
@@ -440,6 +439,10 @@ class _CsvSink:
     the published (last good) analysis and the VIV and status state after
     it.  The columns are fixed by the initial mode count; the frequencies of
     a later mode count are cut or left empty to fit.
+
+    The rows are written as text, as :mod:`csv` writes them (``\\r\\n`` ends a row): no
+    field ever needs quoting -- numbers, fixed words, and the triggers' ``:`` and ``;``
+    lists of fixed names.
     """
 
     def __init__(self, handle: io.TextIOBase, mode_count: int) -> None:
@@ -448,11 +451,12 @@ class _CsvSink:
                         + [f"in_plane_hz_{k}" for k in range(1, mode_count + 1)]
                         + [f"out_of_plane_hz_{k}" for k in range(1, mode_count + 1)]
                         + ["viv_state", "viv_event", "viv_triggers", "status_level"])
-        self.writer = csv.writer(handle)
-        self.writer.writerow(self.columns)
+        self.write = handle.write
+        self.write(",".join(self.columns) + _ROW_END)
         self.rows = 0
         # the analysis columns repeat until the next analysis: kept with what they show
-        self._analysis_cells: tuple = (None, None, ())
+        self._analysis_cells: tuple = (None, None, "")
+        self._numbers = ",".join(["%.10g"] * (4 + 2 * mode_count))
 
     def __call__(self, monitor: Monitor, now_ns: int, cause: str, outcome: str, east, north,
                  update) -> None:
@@ -462,39 +466,53 @@ class _CsvSink:
             e = n = float("nan")
         viv = update.viv if update is not None else None
         triggers = viv.triggers if viv is not None else ()
-        self.writer.writerow([
-            f"{now_ns / _NS:.9f}", _utc_text(now_ns), cause, outcome,
-            *map(_g, (e, n, math.hypot(e, n), math.degrees(math.atan2(n, e)))),
-            *self._analysis(monitor),
+        self.write(_ROW % (
+            now_ns / _NS, _utc_text(now_ns), cause, outcome,
+            e, n, math.hypot(e, n), math.degrees(math.atan2(n, e)),
+            self._analysis(monitor),
             "warning" if monitor.viv_active else "clear",
             (viv.event or "") if viv is not None else "",
             ";".join(f"{t.source}:{t.direction}:{t.mode_family}:{t.nearest_mode}"
                      for t in triggers),
-            int(monitor.level(now_ns))])
+            monitor.level(now_ns)))
         self.rows += 1
 
-    def _analysis(self, monitor: Monitor) -> tuple[str, ...]:
+    def _analysis(self, monitor: Monitor) -> str:
+        """The analysis columns of a row, comma-joined."""
         analysis, stamp_ns = monitor.analysis, monitor.analysis_stamp_ns
         cached = self._analysis_cells
         if cached[0] is analysis and cached[1] == stamp_ns:
             return cached[2]
         count = self.mode_count
         if analysis is None:
-            cells = ("",) * (5 + 2 * count)
+            cells = "," * (4 + 2 * count)
         else:
             eq = analysis.equilibrium
-            numbers = (float(eq.tension_at_buoy), float(eq.tension_at_anchor),
-                       math.degrees(eq.angle_at_buoy), math.degrees(eq.angle_at_anchor))
-            cells = (f"{stamp_ns / _NS:.9f}", *map(_g, numbers),
-                     *_fitted(analysis.in_plane_hz, count),
-                     *_fitted(analysis.out_of_plane_hz, count))
+            in_plane = _fitted(analysis.in_plane_hz, count)
+            out_of_plane = _fitted(analysis.out_of_plane_hz, count)
+            numbers = [float(eq.tension_at_buoy), float(eq.tension_at_anchor),
+                       math.degrees(eq.angle_at_buoy), math.degrees(eq.angle_at_anchor),
+                       *in_plane, *out_of_plane]
+            if len(in_plane) == len(out_of_plane) == count:
+                cells = f"{stamp_ns / _NS:.9f}," + self._numbers % tuple(numbers)
+            else:   # another mode count: empty cells where it has no mode
+                cells = ",".join([f"{stamp_ns / _NS:.9f}", *map(_g, numbers[:4]),
+                                  *_cells(in_plane, count), *_cells(out_of_plane, count)])
         self._analysis_cells = (analysis, stamp_ns, cells)
         return cells
 
 
-def _fitted(frequencies, count: int) -> list[str]:
-    cells = list(map(_g, np.asarray(frequencies, dtype=float)[:count].tolist()))
-    return cells + [""] * (count - len(cells))
+_ROW_END = "\r\n"
+_ROW = "%.9f,%s,%s,%s,%.10g,%.10g,%.10g,%.10g,%s,%s,%s,%s,%d" + _ROW_END
+
+
+def _fitted(frequencies, count: int) -> list[float]:
+    """The first ``count`` frequencies (fewer if there are fewer)."""
+    return np.asarray(frequencies, dtype=float)[:count].tolist()
+
+
+def _cells(numbers: list[float], count: int) -> list[str]:
+    return list(map(_g, numbers)) + [""] * (count - len(numbers))
 
 
 class _Progress:

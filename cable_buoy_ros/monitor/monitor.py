@@ -942,27 +942,39 @@ class Monitor:
     def _strumming(self) -> tuple:
         """Multi-mode assessments of the last good analysis when they warn by themselves
         (``viv.warn_strumming``; with ``viv.warn_multi_mode`` they are lock-in warnings)."""
+        return self._strumming_condition()[0]
+
+    def _strumming_condition(self) -> tuple[tuple, str]:
+        """:meth:`_strumming` and the status text naming them ("" when none)."""
         if not self.warn_strumming or self.warn_multi_mode or self._analysis is None:
-            return ()
+            return (), ""
         cached = self._strumming_kept             # per analysis: level() asks per CSV row
         if cached is None or cached[0] is not self._analysis:
-            cached = self._strumming_kept = (self._analysis, tuple(
-                a for a in self._analysis.shedding if a.classification == "multi_mode"))
-        return cached[1]
+            strumming = tuple(a for a in self._analysis.shedding
+                              if a.classification == "multi_mode")
+            # names only: the frequencies and modes (in the values) change with every
+            # analysis, and a changed message is published at once
+            text = "strumming: " + ", ".join(
+                f"{a.source} {a.direction.replace('_', '-')} shedding over "
+                f"{a.mode_family.replace('_', '-')} modes" for a in strumming)
+            cached = self._strumming_kept = (self._analysis, strumming,
+                                             text if strumming else "")
+        return cached[1], cached[2]
 
     def _headline(self, now_ns: int) -> tuple[Level, str]:
         """Level and one-line message of the status at ``now_ns``.
 
         Every decision makes one (the deadband's and the timer's too) and it rarely
         changes: unless the status is stale (its age is in the message), it is kept until
-        an error, the VIV state, the analysis or the options change (values, and the
-        identity of the objects, which are replaced, never mutated)."""
+        an error, the VIV state, the strumming sources or the options change (values, and
+        the identity of the objects, which are replaced, never mutated): not with every
+        analysis."""
         if self.is_stale(now_ns):
             return self._make_headline(now_ns)
         viv = self._viv
         values = (self._current_error, self._parameter_error, self._analysis_error,
-                  viv.active, viv.quiet_count)
-        objects = (self._analysis, viv.triggers, self._options)
+                  viv.active, viv.quiet_count, self._strumming_condition()[1])
+        objects = (viv.triggers, self._options)
         cached = self._headline_kept
         if cached is not None and cached[0] == values and all(
                 a is b for a, b in zip(cached[1], objects)):
@@ -989,13 +1001,9 @@ class Monitor:
             else:
                 detail = f"clearing ({viv.quiet_count}/{viv.clear_after} quiet analyses)"
             conditions.append((Level.WARN, f"VIV: {detail}"))
-        strumming = self._strumming()
+        strumming = self._strumming_condition()[1]
         if strumming:
-            # names only: the frequencies and modes (in the values) change with every
-            # analysis, and a changed message is published at once
-            conditions.append((Level.WARN, "strumming: " + ", ".join(
-                f"{a.source} {a.direction.replace('_', '-')} shedding over "
-                f"{a.mode_family.replace('_', '-')} modes" for a in strumming)))
+            conditions.append((Level.WARN, strumming))
         if not conditions:
             return Level.OK, "OK"
         # the worst first (the level, as level() gives); stable: keeps insertion order

@@ -428,6 +428,9 @@ def test_other_user_errors_exit_2(bags, tmp_path):
         (["plot", tmp_path / "nothing", "--out", tmp_path / "x.png"], "no such"),
         (["plot", bags["mcap"], "--out", tmp_path / "x.png"], "not an output bag"),
         (["make-sample-bag", tmp_path / "s", "--hours", "-1"], "positive"),
+        # header stamps are int32 seconds: refused before anything is written
+        (["make-sample-bag", tmp_path / "s", "--hours", "119524"],
+         "would end after 2038-01-19T03:14:07Z"),
         (["replay", bags["mcap"]], "nothing to write"),
         (["replay", bags["mcap"], "--csv", tmp_path / "x.csv", "--build-workers", "0"],
          "--build-workers"),

@@ -13,8 +13,9 @@ import yaml
 
 from bag_helpers import REPO, run_cli
 from cable_buoy_ros.bags.bag_io import BagReader
-from cable_buoy_ros.bags.sample_record import (M2_PERIOD_S, SampleRecordConfig, current_chunks,
-                                          generate_current, parameter_events, record_events)
+from cable_buoy_ros.bags.sample_record import (LAST_STAMP_NS, M2_PERIOD_S, SampleRecordConfig,
+                                          current_chunks, generate_current, parameter_events,
+                                          record_events)
 
 
 @pytest.fixture(scope="module")
@@ -116,6 +117,19 @@ def test_parameter_changes_are_valid_yaml_between_samples():
         assert (e.stamp_ns - config.start_ns) % period == period // 2
     stamps = [t for t, _, _ in record_events(replace(config, hours=1.0))]
     assert stamps == sorted(stamps)
+
+
+def test_a_record_ends_where_header_stamps_end():
+    """builtin_interfaces/Time holds int32 seconds: the last sample of a record may fall on
+    2038-01-19T03:14:07Z, not a second later (checked before anything is generated)."""
+    start = LAST_STAMP_NS - 3599 * 10**9
+    assert LAST_STAMP_NS == 2_147_483_647 * 10**9
+    last = list(current_chunks(SampleRecordConfig(hours=1.0, start_ns=start)))[-1]
+    assert last.stamp_ns[-1] == LAST_STAMP_NS
+    with pytest.raises(ValueError, match="would end after 2038-01-19T03:14:07Z"):
+        SampleRecordConfig(hours=1.0, start_ns=start + 10**9)
+    with pytest.raises(ValueError, match="start_ns"):
+        SampleRecordConfig(start_ns=-1)
 
 
 @pytest.mark.parametrize("storage", ["sqlite3", "mcap"])

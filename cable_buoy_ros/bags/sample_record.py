@@ -24,11 +24,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from datetime import datetime, timezone
 from typing import Iterator, NamedTuple
 
 import numpy as np
 
 __all__ = [
+    "LAST_STAMP_NS",
     "M2_PERIOD_S",
     "SampleRecordConfig",
     "CurrentChunk",
@@ -43,6 +45,15 @@ __all__ = [
 M2_PERIOD_S = 12.4206012 * 3600.0
 
 _BLOCK = 3600  # samples per random block: fixes the random stream layout
+
+
+LAST_STAMP_NS = (2**31 - 1) * 10**9
+"""The last record time a header stamp holds (builtin_interfaces/Time: int32 seconds)."""
+
+
+def _utc(stamp_ns: int) -> str:
+    return datetime.fromtimestamp(stamp_ns // 10**9, tz=timezone.utc).strftime(
+        "%Y-%m-%dT%H:%M:%SZ")
 
 
 @dataclass(frozen=True)
@@ -89,6 +100,17 @@ class SampleRecordConfig:
             raise ValueError(f"hours = {self.hours!r} must be a positive number")
         if not (math.isfinite(self.rate_hz) and 0 < self.rate_hz <= 1000):
             raise ValueError(f"rate_hz = {self.rate_hz!r} must be > 0 and <= 1000")
+        if not 0 <= self.start_ns <= LAST_STAMP_NS:
+            raise ValueError(f"start_ns = {self.start_ns!r} must be a time builtin_interfaces/"
+                             f"Time can stamp: from 0 to {LAST_STAMP_NS}")
+        # checked before a sample is written: a stamp past int32 seconds fails mid-write
+        last_ns = self.start_ns + (self.sample_count - 1) * self.period_ns
+        if last_ns > LAST_STAMP_NS:
+            latest = (LAST_STAMP_NS - self.start_ns) / 3.6e12
+            raise ValueError(f"hours = {self.hours!r}: the record would end after "
+                             f"{_utc(LAST_STAMP_NS)}, the last time builtin_interfaces/Time "
+                             f"stamps (int32 seconds); from {_utc(self.start_ns)} at most "
+                             f"{latest:.0f} hours")
         if self.turbulence_timescale_s <= 0 or self.turbulence_std < 0:
             raise ValueError("turbulence_timescale_s must be > 0 and turbulence_std >= 0")
         for fraction, _ in self.parameter_changes:

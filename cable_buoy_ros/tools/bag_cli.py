@@ -83,8 +83,12 @@ def _guard(command: str, func):
 def _make_sample_bag(args) -> int:
     from cable_buoy_ros.bags.sample_bag import write_sample_bag
     from cable_buoy_ros.bags.sample_record import SampleRecordConfig
+    from cable_buoy_ros.physics import ParameterError
 
-    config = SampleRecordConfig(hours=args.hours, seed=args.seed)
+    try:
+        config = SampleRecordConfig(hours=args.hours, seed=args.seed)
+    except ValueError as error:     # a record no bag can hold: one line, exit 2
+        raise ParameterError(str(error)) from None
     compress = None if args.compress is None else args.compress
     if compress and args.storage != "mcap":
         raise BagError("--compress needs --storage mcap")

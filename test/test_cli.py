@@ -88,12 +88,18 @@ def test_errors_are_one_line_exit_2(tmp_path):
     heavy = tmp_path / "heavy.yaml"
     heavy.write_text("/**:\n  ros__parameters:\n    buoy.mass: 500.0\n")
     missing_dir = tmp_path / "no" / "such" / "dir" / "f.png"
+    tiny = tmp_path / "tiny.yaml"        # in range before: overflow in the eigenproblem
+    tiny.write_text("/**:\n  ros__parameters:\n    cable.length: 1.0e-300\n")
     cases = [
         (("analyze", "--current", "11"), ("out of range",)),
         (("analyze", "--current", "1", "2", "3"), ("--current",)),
         (("analyze", "--current", "nan"), ("not a number",)),
         (("analyze", "--params", tmp_path / "missing.yaml"), ("not found",)),
         (("modes", "--lambda-over-pi", "-1", "--z1", "1"), ("--lambda-over-pi",)),
+        # lambda^2 overflowed (a traceback); a finite z1 past the bound lost the roots
+        (("modes", "--lambda-over-pi", "1e300", "--z1", "1"), ("--lambda-over-pi", "1e+06")),
+        (("modes", "--lambda-over-pi", "1", "--z1", "1e300"), ("--z1", "or inf")),
+        (("analyze", "--params", tiny), ("cable.length",)),
         (("frobnicate",), ("invalid choice",)),
         (("analyze", "--params", typo), ("buoy.mas",)),
         (("analyze", "--params", heavy), ("cannot stay taut",)),

@@ -155,6 +155,15 @@ def test_zero_deadband_reanalyses_any_change_but_not_a_repeat():
     ({"modes.count": 2.5}, "integer"),
     ({"modes.model": "exact"}, "modes.model"),
     ({1: 2.0}, "not a string"),
+    # each in range before: no mooring, and numerically out of reach (overflow, singular
+    # mass matrix, unbounded shedding frequency)
+    ({"buoy.mass": 60.0, "cable.length": 0.05}, "cable.length"),
+    ({"buoy.mass": 60.0, "cable.density": 1e-300}, "cable.density"),
+    ({"buoy.mass": 60.0, "buoy.diameter": 1e-300}, "buoy.diameter"),
+    ({"buoy.mass": 60.0, "gravity": 1e-300}, "gravity"),
+    # every value in range, a 5000 t buoy on 50 m of 6 mm line: z_1 = 3.4e6
+    ({"buoy.mass": 5e6, "buoy.volume": 0.0, "buoy.diameter": 26.7, "cable.diameter": 0.006,
+      "cable.density": 1100.0, "cable.length": 50.0}, "mass ratio z_1"),
 ])
 def test_parameter_update_is_rejected_whole(mapping, reason):
     monitor = Monitor()

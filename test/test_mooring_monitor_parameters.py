@@ -97,7 +97,7 @@ def test_parameter_service_rejections_change_nothing(ros, monitor_io, launch_nod
     n = monitor_io.count()
     cases = [
         ({"cable.length": -1.0}, "range"),                 # descriptor range
-        ({"cable.length": 0.0}, "must be > 0"),            # exclusive minimum: physics reason
+        ({"cable.axial_stiffness": 0.0}, "must be > 0"),   # exclusive minimum: physics reason
         ({"cable.length": "long"}, "type"),
         ({"gravity": math.nan}, ""),
         ({"modes.model": "exact"}, "modes.model"),
@@ -201,7 +201,7 @@ def test_unknown_parameter_is_a_fatal_start_up_error_naming_the_nearest(launch_n
 @pytest.mark.parametrize("params, reason", [
     ({"buoy.volume": 0.05}, "R_w"),
     ({"cable.length": -1.0}, "cable.length"),
-    ({"cable.length": 0.0}, "cable.length"),
+    ({"cable.axial_stiffness": 0.0}, "cable.axial_stiffness"),
     ({"modes.model": "exact"}, "modes.model"),
 ], ids=["infeasible", "descriptor-range", "exclusive-minimum", "bad-choice"])
 def test_invalid_start_configuration_exits_with_one_fatal_line(launch_node, params, reason):

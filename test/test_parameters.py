@@ -34,7 +34,7 @@ def test_zero_volume_means_sphere_of_the_diameter():
 
 
 @pytest.mark.parametrize("field, value, words", [
-    ("length", -1.0, ["cable.length", "-1.0", "> 0"]),
+    ("length", -1.0, ["cable.length", "-1.0", ">= 0.1"]),
     ("length", float("nan"), ["cable.length", "not finite"]),
     ("diameter", "thick", ["cable.diameter", "str", "number"]),
     ("density", True, ["cable.density", "bool"]),

@@ -239,6 +239,38 @@ def test_code_characteristic_matches_derivation_at_random_points(exact_character
     assert worst < 1e-13
 
 
+def _worst_root_error(exact_characteristic, lam_over_pi, z1_value, eps_value=3.68e-4):
+    """Largest relative error of the three lowest roots of eq (30) against the derived F's
+    roots to 60 digits (each found from the code's)."""
+    roots = modes.in_plane_eigenvalues((lam_over_pi * math.pi)**2, z1_value, eps_value,
+                                       count=3)
+    worst = 0.0
+    with mpmath.workdps(60):
+        arguments = (mpmath.mpf(lam_over_pi) * mpmath.pi, mpmath.mpf(z1_value),
+                     mpmath.mpf(eps_value))
+        for root in roots:
+            exact = mpmath.findroot(lambda e: exact_characteristic(e, *arguments),
+                                    mpmath.mpf(float(root)), tol=mpmath.mpf(10)**-55)
+            worst = max(worst, float(abs(exact - root) / abs(exact)))
+    return worst
+
+
+@pytest.mark.parametrize("lam_over_pi", [0.3, 1.0, 10.0])
+def test_in_plane_roots_against_60_digits_up_to_the_largest_mass_ratio(exact_characteristic,
+                                                                       lam_over_pi):
+    """Eq (30)'s lowest roots lose digits as z_1 grows (terms of size z_1 eta^2 cancel):
+    within 1e-7 up to MAX_MASS_RATIO, the largest the monitor takes; a thousand times
+    beyond it the error is a hundred times larger at least -- the reason for the bound."""
+    from cable_buoy_ros.physics import MAX_MASS_RATIO
+    errors = [_worst_root_error(exact_characteristic, lam_over_pi, z1_value)
+              for z1_value in (1.0, 1e3, MAX_MASS_RATIO, 1e3 * MAX_MASS_RATIO)]
+    print(f"lambda/pi {lam_over_pi}: worst relative root errors at z1 = 1, 1e3, 1e5, 1e8: "
+          + ", ".join(f"{e:.1e}" for e in errors))
+    assert errors[0] < 1e-13 and errors[1] < 1e-10
+    assert errors[2] < 1e-7
+    assert errors[3] > 100 * errors[2]
+
+
 def test_swapped_reading_would_give_other_roots():
     """Negative control: eq (30) with eps in place of 1/eps does not have the code's roots."""
     lam2, z1_value, eps_value = (6 * math.pi)**2, 1.0, 3.7e-4

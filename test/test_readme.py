@@ -11,12 +11,14 @@ from conftest import REPO
 README = (REPO / "README.md").read_text()
 
 
-def test_every_parameter_is_in_the_readme_table_with_its_default():
-    rows = {match.group(1): match.group(2) for match in
-            re.finditer(r"^\| `([\w.]+)` \| \w+ \| ([^|]+) \|", README, re.MULTILINE)}
+def test_every_parameter_is_in_the_readme_table_with_its_default_and_range():
+    rows = {match.group(1): (match.group(2), match.group(3)) for match in
+            re.finditer(r"^\| `([\w.]+)` \| \w+ \| ([^|]+) \| [^|]+ \| ([^|]+) \|", README,
+                        re.MULTILINE)}
     for spec in list(PARAMETER_SPECS.values()) + list(OPTION_SPECS.values()):
         assert spec.name in rows, spec.name
-        documented = rows[spec.name].strip().strip("`")
+        assert rows[spec.name][1].strip() == spec.range_text(), spec.name
+        documented = rows[spec.name][0].strip().strip("`")
         if isinstance(spec.default, bool):
             assert documented == str(spec.default).lower(), spec.name
         elif isinstance(spec.default, float):

@@ -30,6 +30,7 @@ __all__ = [
     "SystemParameters",
     "AnalysisSettings",
     "MODELS",
+    "MAX_MASS_RATIO",
     "TABLE1_BUOY_VOLUME",
     "system_from_mapping",
     "settings_from_mapping",
@@ -125,6 +126,19 @@ class ParameterSpec:
         return value
 
 
+MAX_MASS_RATIO = 1.0e5
+"""Largest buoy-to-cable virtual mass ratio z_1 = M' / (m' L) of a system the monitor takes.
+
+Eq (30)'s lowest in-plane roots, near ``1 / sqrt(z_1)``, come from terms of size ``z_1
+eta^2`` that cancel: in double precision they lose accuracy as z_1 grows.  Against the
+roots to 60 digits (mpmath), lambda/pi from 0.3 to 10: relative errors up to 1.5e-11 at
+z_1 = 1e3, 6e-10 at 1e4, 6e-8 at 1e5, 1e-5 at 1e6, and none of the digits from 1e9
+(``test_in_plane_roots_against_60_digits_up_to_the_largest_mass_ratio``).  Table 1 has
+z_1 = 3.4; a 100 t buoy displacing twice its mass on 50 m of 6 mm fibre line, 7.1e4 (and
+1 MN of net buoyancy on a line that breaks at tens of kN).  Combinations of in-range
+parameters reach beyond (a heavy buoy on a short, light line)."""
+
+
 # Table 1 buoy: 50 kg, volume chosen so that (rho_f V_B - M) g = 5 m_e g L.
 _TABLE1_CABLE_AREA = math.pi / 4.0 * 0.0155**2
 TABLE1_BUOY_VOLUME = (50.0 + 5.0 * (4104.52 - 1025.0) * _TABLE1_CABLE_AREA * 40.0) / 1025.0
@@ -134,13 +148,16 @@ PARAMETER_SPECS: dict[str, ParameterSpec] = {
     for spec in (
         # up to 1 km: the shedding screen solves every mode below the cable's excitation,
         # whose number grows with L (README, "Worst-case update times at the range limits")
+        # from 10 cm: shorter is no mooring, and L -> 0 overflows the modal scales
         ParameterSpec("cable.length", 40.0, "m", "Unstretched cable length L, anchor to buoy",
-                      0.0, 1.0e3, exclusive_minimum=True),
+                      0.1, 1.0e3),
         # from 1 mm: the screen's modes grow like 1/D (README, "Worst-case update times")
         ParameterSpec("cable.diameter", 0.0155, "m", "Cable diameter D (drag and shedding)",
                       0.001, 10.0),
+        # from 1 kg/m^3 (a cable of air): the full model's axial inertia is the material's
+        # alone, and a vanishing one leaves its mass matrix singular
         ParameterSpec("cable.density", 4104.52, "kg/m^3", "Cable material density rho_c",
-                      0.0, 3.0e4, exclusive_minimum=True),
+                      1.0, 3.0e4),
         ParameterSpec("cable.axial_stiffness", 3.1e6, "N", "Cable axial stiffness EA",
                       0.0, 1.0e12, exclusive_minimum=True),
         ParameterSpec("cable.added_mass_coefficient", 1.0, "1",
@@ -148,8 +165,9 @@ PARAMETER_SPECS: dict[str, ParameterSpec] = {
         ParameterSpec("cable.normal_drag_coefficient", 1.05, "1",
                       "Cable normal drag coefficient C_D", 0.0, 10.0),
         ParameterSpec("buoy.mass", 50.0, "kg", "Buoy dry mass M", 0.0, 1.0e7),
+        # from 1 mm, as the cable: the buoy's shedding frequency grows like 1/d
         ParameterSpec("buoy.diameter", 0.6, "m", "Buoy diameter d; drag area pi d^2 / 4",
-                      0.0, 100.0, exclusive_minimum=True),
+                      0.001, 100.0),
         ParameterSpec("buoy.volume", TABLE1_BUOY_VOLUME, "m^3",
                       "Buoy displaced volume V_B; 0 means the sphere of buoy.diameter",
                       0.0, 1.0e5),
@@ -159,8 +177,8 @@ PARAMETER_SPECS: dict[str, ParameterSpec] = {
                       "Buoy added-mass coefficient C_aB", 0.0, 10.0),
         ParameterSpec("water.density", 1025.0, "kg/m^3", "Water density rho_f",
                       0.0, 2000.0, exclusive_minimum=True),
-        ParameterSpec("gravity", 9.81, "m/s^2", "Acceleration of gravity g",
-                      0.0, 100.0, exclusive_minimum=True),
+        # from 0.1 m/s^2: a vanishing g overflows the weight ratio's scales
+        ParameterSpec("gravity", 9.81, "m/s^2", "Acceleration of gravity g", 0.1, 100.0),
         ParameterSpec("modes.count", 6, "1",
                       "Number of lowest in-plane and out-of-plane frequencies published",
                       1, 1000, kind="int"),
@@ -322,7 +340,13 @@ class SystemParameters:
 
     def check_feasible(self) -> None:
         """Raise InfeasibleSystemError unless the buoy floats (B - W > 0) and its net
-        buoyancy exceeds the cable's weight in water (always, for a buoyant cable)."""
+        buoyancy exceeds the cable's weight in water (always, for a buoyant cable);
+        ParameterError if the mass ratio z_1 exceeds :data:`MAX_MASS_RATIO`."""
+        if self.mass_ratio > MAX_MASS_RATIO:
+            raise ParameterError(
+                f"buoy to cable virtual mass ratio z_1 = M'/(m' L) = {self.mass_ratio:.4g} "
+                f"exceeds {MAX_MASS_RATIO:g}: the lowest in-plane roots lose their accuracy "
+                "(buoy.mass, buoy.volume, cable.density, cable.diameter, cable.length)")
         cable_weight = self.cable_wet_weight_per_length * self.cable.length
         if self.net_buoyancy <= 0:
             raise InfeasibleSystemError(

@@ -16,12 +16,17 @@ from cable_buoy_ros.tools.figures import FIGURES, save_figure, table1_strain
 from cable_buoy_ros.monitor.monitor import Monitor, check_node_parameters
 from cable_buoy_ros.monitor.params_file import ParamsFileError, load_params_file
 from cable_buoy_ros.monitor.threads import limit_blas_threads
-from cable_buoy_ros.physics import (MODELS, InfeasibleSystemError, ParameterError,
-                      analyze, in_plane_eigenvalues, out_of_plane_eigenvalues,
-                      settings_from_mapping, system_from_mapping)
+from cable_buoy_ros.physics import (MAX_MASS_RATIO, MODELS, InfeasibleSystemError,
+                                    ParameterError, analyze, in_plane_eigenvalues,
+                                    out_of_plane_eigenvalues, settings_from_mapping,
+                                    system_from_mapping)
 from cable_buoy_ros.resources import share_path
 
 __all__ = ["main", "CliError"]
+
+MAX_LAMBDA_OVER_PI = 1.0e6
+"""Largest lambda/pi ``modes`` takes (the paper's figures span 0 to 10; lambda^2 overflows
+from 1e153)."""
 
 
 class CliError(Exception):
@@ -111,10 +116,12 @@ def _number(text: str) -> float:
 
 
 def _modes(args) -> int:
-    if args.lambda_over_pi < 0 or math.isinf(args.lambda_over_pi):
-        raise CliError(f"--lambda-over-pi {args.lambda_over_pi:g} must be finite and >= 0")
-    if args.z1 < 0:
-        raise CliError(f"--z1 {args.z1:g} must be >= 0 (inf allowed)")
+    if not 0 <= args.lambda_over_pi <= MAX_LAMBDA_OVER_PI:
+        raise CliError(f"--lambda-over-pi {args.lambda_over_pi:g} must be >= 0 and <= "
+                       f"{MAX_LAMBDA_OVER_PI:g}")
+    if args.z1 < 0 or MAX_MASS_RATIO < args.z1 < math.inf:
+        raise CliError(f"--z1 {args.z1:g} must be >= 0 and <= {MAX_MASS_RATIO:g}, or inf "
+                       "(beyond, eq (30)'s lowest roots lose their accuracy)")
     eps = table1_strain() if args.eps is None else args.eps
     if not (0 < eps < math.inf):
         raise CliError(f"--eps {eps:g} must be finite and > 0")
@@ -162,7 +169,7 @@ def build_parser() -> argparse.ArgumentParser:
     modes_parser = commands.add_parser(
         "modes", help="lowest roots eta/pi of eqs (30) and (32) (axes of Figs 4 and 5)")
     modes_parser.add_argument("--lambda-over-pi", type=_number, required=True)
-    modes_parser.add_argument("--z1", type=_number, required=True, help="z1 >= 0, or inf")
+    modes_parser.add_argument("--z1", type=_number, required=True, help="z1 from 0 to 1e5, or inf")
     modes_parser.add_argument("--eps", type=_number,
                               help="P^L/EA (default Table 1 at 1 m/s)")
     modes_parser.add_argument("--modes", type=int, default=10)

@@ -113,6 +113,25 @@ def test_errors_are_one_line_exit_2(tmp_path):
     assert not (tmp_path / "no").exists()
 
 
+def test_analyze_json_is_strict_where_the_closed_form_has_no_value(tmp_path):
+    """A cable buoyant enough in a fast current: eq (20)'s squared tension is negative, so
+    the closed form has no tension there -- null in the JSON (strict: no NaN), not valid, and
+    no warning on stderr."""
+    params = tmp_path / "buoyant.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    cable.density: 900.0\n"
+                      "    cable.diameter: 0.15\n")
+    result = run("analyze", "--params", params, "--current", "3", "--json")
+    assert result.stderr == ""
+
+    def refuse(constant):
+        raise ValueError(f"not strict JSON: {constant}")
+    summary = json.loads(result.stdout, parse_constant=refuse)
+    equilibrium = summary["equilibrium"]
+    assert equilibrium["closed_form_tension_deviation"] is None
+    assert equilibrium["closed_form_valid"] is False
+    assert 0 < equilibrium["angle_anchor_deg"] < 90
+
+
 def test_analyze_json_has_damping_ratios_aligned_with_the_frequencies():
     full = json.loads(run("analyze", "--current", "1.0", "--json").stdout)
     assert full["model"] == "full"                        # the default

@@ -74,6 +74,41 @@ def _closed_form_by_quadrature(system, speed, arc):
 
 
 # ----------------------------------------------------------- numerical equilibrium
+@pytest.mark.parametrize("density, diameter", [(900.0, 0.15), (500.0, 0.5), (500.0, 5.0),
+                                               (1.0, 1.5)])
+@pytest.mark.parametrize("speed", (0.5, 1.5, 3.0))
+def test_a_cable_far_more_buoyant_than_the_buoy_matches_dop853(density, diameter, speed):
+    """A cable whose buoyancy is up to 3500 times the buoy's net buoyancy turns within
+    centimetres of the buoy; 32 RK4 steps diverged there (anchor angles of 1131 deg, NaN
+    frequencies), substeps that turn it by at most MAX_STEP_TURN follow DOP853."""
+    system = _with(cable_density=density, cable_diameter=diameter)
+    assert -system.cable_wet_weight_per_length * system.cable.length \
+        > 0.7 * system.net_buoyancy
+    ref = Reference(system, speed)
+    eq = solve_equilibrium(system, speed)
+    arc = eq.arc_length
+    assert len(arc) == 33
+    assert np.max(np.abs(eq.tension / ref.tension(arc) - 1)) < 1e-7
+    assert np.max(np.abs(eq.angle - ref.angle(arc))) < 1e-6
+    # statics: the horizontal force is the drag's, downstream, so 0 < theta <= 90 deg
+    assert np.all((eq.angle > 0) & (eq.angle <= math.pi / 2))
+
+
+def test_table1_takes_one_rk4_step_per_interval_up_to_3_4_m_s():
+    """The substeps change nothing where the cable turns little: Table 1 up to 3.4 m/s (its
+    MoorDyn validation goes to 2 m/s), two from 3.5 m/s."""
+    from cable_buoy_ros.physics.equilibrium import MAX_STEP_TURN
+    speeds = np.linspace(0.0, 3.4, 35)
+    tension = np.hypot(TABLE1.net_buoyancy, TABLE1.buoy_drag(speeds))      # P^L
+    bound = (abs(TABLE1.cable_wet_weight_per_length) + TABLE1.cable_drag_per_length(speeds)) \
+        / tension * TABLE1.cable.length / 32
+    assert np.max(bound) < MAX_STEP_TURN
+    faster = 3.5
+    assert (abs(TABLE1.cable_wet_weight_per_length) + TABLE1.cable_drag_per_length(faster)) \
+        / np.hypot(TABLE1.net_buoyancy, TABLE1.buoy_drag(faster)) * TABLE1.cable.length / 32 \
+        > MAX_STEP_TURN
+
+
 @pytest.mark.parametrize("speed", (0.0, 0.25, 0.5, 1.0, 2.0, 3.0, 4.0))
 def test_numerical_equilibrium_matches_dop853(speed, references):
     ref = references[speed]

@@ -162,8 +162,10 @@ class Analysis:
                 "buoy_position_inextensible": self.buoy_position_inextensible.tolist(),
                 "anchor_load": self.anchor_load_enu.tolist(),
                 "weight_ratio": self.weight_ratio,
-                "closed_form_angle_deviation": self.closed_form.angle_deviation,
-                "closed_form_tension_deviation": self.closed_form.tension_deviation,
+                # None where eq (20) has no real tension (a cable buoyant enough)
+                "closed_form_angle_deviation": _json_list([self.closed_form.angle_deviation])[0],
+                "closed_form_tension_deviation":
+                    _json_list([self.closed_form.tension_deviation])[0],
                 "closed_form_valid": self.closed_form.valid,
             },
             "in_plane_hz": self.in_plane_hz.tolist(),
@@ -192,7 +194,8 @@ class Analysis:
 
 
 def _json_list(values) -> list:
-    """Floats, NaN (a model without drag, or a mode the full model does not resolve) as None."""
+    """Floats, NaN (a model without drag, a mode the full model does not resolve, a closed
+    form without a value) as None."""
     return [value if math.isfinite(value) else None for value in np.asarray(values).tolist()]
 
 

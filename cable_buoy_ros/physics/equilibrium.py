@@ -40,6 +40,10 @@ DEFAULT_STEPS = 32
 """RK4 steps from buoy to anchor: relative error below 1e-6 against DOP853 at rtol 1e-13
 for Table 1 up to 6 m/s (1e-8 at 1 m/s), far inside the uncertainty of any drag coefficient."""
 
+MAX_STEP_TURN = 0.1
+"""Largest turn of the cable [rad] one RK4 step may take (bounded at the buoy): an interval
+of the grid where it could turn more is integrated in as many substeps as keep it within."""
+
 
 @dataclass(frozen=True)
 class Equilibrium:
@@ -153,33 +157,29 @@ def solve_equilibrium(system: SystemParameters, speed, steps: int = DEFAULT_STEP
     weight = system.cable_wet_weight_per_length
     drag_per_length = system.cable_drag_per_length(speed_array)
     tension_buoy, angle_buoy, buoy_drag = _buoy_end(system, speed_array)
-    # Scalars go through math (8x faster than numpy on 0-d arrays); sweeps through numpy.
-    if scalar:
-        sin, cos = math.sin, math.cos
-        drag_per_length, tension, angle = float(drag_per_length), float(tension_buoy), \
-            float(angle_buoy)
+    interval = system.cable.length / steps
+    # A cable far more buoyant than the buoy's net buoyancy turns within centimetres of the
+    # buoy, where its tension is smallest: |theta'| <= (|m_e g| + q) / P^L.  RK4 steps that
+    # turn it by radians diverge, so each interval is integrated in as many substeps as keep
+    # that bound within MAX_STEP_TURN (Table 1: one up to 3.4 m/s).  Per speed, so that a
+    # sweep gives each speed what it gets alone.
+    if scalar:      # through math: 8x faster than numpy on 0-d arrays
+        drag_per_length, tension_buoy = float(drag_per_length), float(tension_buoy)
+        substeps = max(1, math.ceil((abs(weight) + drag_per_length) / tension_buoy
+                                    * (interval / MAX_STEP_TURN)))
+        tension_profile, angle_profile = _integrate(
+            math.sin, math.cos, weight, drag_per_length, tension_buoy, float(angle_buoy),
+            interval, steps, substeps)
     else:
-        sin, cos = np.sin, np.cos
-        tension, angle = tension_buoy, angle_buoy
-
-    def slope(tension, angle):
-        sin_angle = sin(angle)
-        return (weight * sin_angle,
-                (weight * cos(angle) + drag_per_length * sin_angle * sin_angle) / tension)
-
-    step = -system.cable.length / steps
-    tensions, angles = [tension], [angle]
-    for _ in range(steps):
-        k1p, k1a = slope(tension, angle)
-        k2p, k2a = slope(tension + 0.5 * step * k1p, angle + 0.5 * step * k1a)
-        k3p, k3a = slope(tension + 0.5 * step * k2p, angle + 0.5 * step * k2a)
-        k4p, k4a = slope(tension + step * k3p, angle + step * k3a)
-        tension = tension + step / 6.0 * (k1p + 2.0 * k2p + 2.0 * k3p + k4p)
-        angle = angle + step / 6.0 * (k1a + 2.0 * k2a + 2.0 * k3a + k4a)
-        tensions.append(tension)
-        angles.append(angle)
-    tension_profile = np.stack(tensions[::-1], axis=-1)
-    angle_profile = np.stack(angles[::-1], axis=-1)
+        substeps = np.maximum(1, np.ceil((abs(weight) + drag_per_length) / tension_buoy
+                                         * (interval / MAX_STEP_TURN))).astype(int)
+        tension_profile = np.empty(speed_array.shape + (steps + 1,))
+        angle_profile = np.empty_like(tension_profile)
+        for count in np.unique(substeps):
+            chosen = substeps == count
+            tension_profile[chosen], angle_profile[chosen] = _integrate(
+                np.sin, np.cos, weight, drag_per_length[chosen], tension_buoy[chosen],
+                angle_buoy[chosen], interval, steps, int(count))
     if np.any(angle_profile[..., 0] <= 0.0) or np.any(tension_profile[..., 0] <= 0.0):
         raise InfeasibleSystemError(
             f"at current speed {speed!r} m/s the cable reaches the seabed "
@@ -188,6 +188,30 @@ def solve_equilibrium(system: SystemParameters, speed, steps: int = DEFAULT_STEP
     arc_length = np.linspace(0.0, system.cable.length, steps + 1)
     return _with_shape(system, speed if scalar else speed_array, arc_length, tension_profile,
                        angle_profile, np.asarray(drag_per_length), buoy_drag)
+
+
+def _integrate(sin, cos, weight, drag_per_length, tension, angle, interval, steps, substeps):
+    """Tension and angle profiles (anchor first) of eqs (15)-(16) by classical RK4 from the
+    buoy: ``steps`` intervals of the grid, each in ``substeps`` steps."""
+
+    def slope(tension, angle):
+        sin_angle = sin(angle)
+        return (weight * sin_angle,
+                (weight * cos(angle) + drag_per_length * sin_angle * sin_angle) / tension)
+
+    step = -interval / substeps
+    tensions, angles = [tension], [angle]
+    for _ in range(steps):
+        for _ in range(substeps):
+            k1p, k1a = slope(tension, angle)
+            k2p, k2a = slope(tension + 0.5 * step * k1p, angle + 0.5 * step * k1a)
+            k3p, k3a = slope(tension + 0.5 * step * k2p, angle + 0.5 * step * k2a)
+            k4p, k4a = slope(tension + step * k3p, angle + step * k3a)
+            tension = tension + step / 6.0 * (k1p + 2.0 * k2p + 2.0 * k3p + k4p)
+            angle = angle + step / 6.0 * (k1a + 2.0 * k2a + 2.0 * k3a + k4a)
+        tensions.append(tension)
+        angles.append(angle)
+    return np.stack(tensions[::-1], axis=-1), np.stack(angles[::-1], axis=-1)
 
 
 def _with_shape(system, speed, arc_length, tension, angle, drag_per_length, buoy_drag):
@@ -295,8 +319,12 @@ def _closed_form_profiles(system, speed_array, arc_length):
     # drag = rho_f C_D D V^2 / 2, hence rho_f C_D D V^2 / (24 R) = drag / (12 R)
     horizontal_force = buoy_force - drag / 12.0 * cos_term                        # eq (18)
     vertical_force = net_buoyancy - weight * span - drag / 12.0 * sin_term       # eq (19)
-    tension = np.sqrt((net_buoyancy - weight * span)**2 + buoy_force**2
-                      + weight * drag / 6.0 * tension_term)                       # eq (20)
+    # eq (20); its square goes negative for a cable buoyant enough in a fast current (m_e g
+    # < 0 times the drag term): no closed-form tension there, NaN, and the closed form is
+    # not valid
+    with np.errstate(invalid="ignore"):
+        tension = np.sqrt((net_buoyancy - weight * span)**2 + buoy_force**2
+                          + weight * drag / 6.0 * tension_term)
     angle = np.arctan2(vertical_force, horizontal_force)
     return tension, angle, drag_per_length, buoy_drag
 

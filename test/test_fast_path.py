@@ -156,3 +156,29 @@ def test_a_table_store_that_cannot_be_made_leaves_the_fast_path_working(tmp_path
     assert analyzer.from_table(TABLE1, 0.6, 0.2, TAUT) is not None
     kept = dict(analyzer.status_values())["fast path tables kept in"]
     assert kept.startswith("no: cannot create the directory"), kept
+
+
+def test_cancel_stops_the_preparation_between_two_direct_computations():
+    """The node's shutdown: cancel() stops a table being built before its next direct
+    computation (a 200-mode sample takes a large share of a second; a piece, 21 of them),
+    counts as no failure, and nothing is prepared after it."""
+    import time
+    settings = AnalysisSettings(model="full", mode_count=200)
+    analyzer = FastPathAnalyzer()
+    started = time.perf_counter()
+    analyzer(TABLE1, 1.0, 0.0, settings)                   # direct, and wanted
+    sample = time.perf_counter() - started
+    thread = threading.Thread(target=analyzer.prepare_step)
+    thread.start()
+    time.sleep(3 * sample)                                  # a few samples into the build
+    assert thread.is_alive()                                # far from one piece
+    cancelled = time.perf_counter()
+    analyzer.cancel()
+    thread.join(timeout=60)
+    stopped = time.perf_counter() - cancelled
+    print(f"\none sample {sample:.2f} s; stopped {stopped:.2f} s after cancel")
+    assert not thread.is_alive() and stopped < 2 * sample + 0.5
+    table = analyzer.table
+    assert table is None or table.built_count == 0
+    assert "not prepared" not in analyzer.status_values()[0][1]
+    assert not analyzer.prepare_step()                      # for good

@@ -26,13 +26,17 @@ from cable_buoy_ros import physics
 from cable_buoy_ros.monitor.table_store import TableStore, store_for
 from cable_buoy_ros.physics import InfeasibleSystemError
 
-__all__ = ["FastPathAnalyzer", "NEIGHBOURS"]
+__all__ = ["FastPathAnalyzer", "PreparationCancelled", "NEIGHBOURS"]
 
 NEIGHBOURS = 1
 """Base pieces prepared either side of each piece a current fell in."""
 
 WANTED_LIMIT = 16
 """Uncovered speeds remembered for preparation (the newest)."""
+
+
+class PreparationCancelled(Exception):
+    """The table's preparation was cancelled (:meth:`FastPathAnalyzer.cancel`)."""
 
 
 class FastPathAnalyzer:
@@ -50,6 +54,7 @@ class FastPathAnalyzer:
         self._store: tuple = ("", None, None)  # (directory, TableStore, why there is none)
         self.fast_answers = 0
         self.direct_answers = 0
+        self._cancelled = threading.Event()    # set by cancel(): stop building, for good
 
     def __call__(self, system, east: float, north: float, settings):
         result = self.from_table(system, east, north, settings)
@@ -144,6 +149,20 @@ class FastPathAnalyzer:
         with self._lock:
             self._lock.notify_all()
 
+    def cancel(self) -> None:
+        """Stop preparing, for good: a piece being built stops before its next direct
+        computation (the node's shutdown; what was built before stays)."""
+        self._cancelled.set()
+        self.wake()
+
+    def _until_cancelled(self, function, items):
+        """``map`` for the table's build that stops between its direct computations once
+        :meth:`cancel` is called (raising :class:`PreparationCancelled`)."""
+        for item in items:
+            if self._cancelled.is_set():
+                raise PreparationCancelled
+            yield function(item)
+
     def _has_work(self) -> bool:
         return bool(self._wanted) and (self._unprepared is None
                                        or self._unprepared[0] != self._target)
@@ -157,14 +176,16 @@ class FastPathAnalyzer:
         with self._lock:
             target = self._target
             speed = self._wanted[-1] if self._wanted else None
-        if target is None or speed is None or not self._has_work():
+        if target is None or speed is None or not self._has_work() or self._cancelled.is_set():
             return False
         table = self._table
         store = self._kept_tables()
         try:
             if table is None or (table.system, table.settings) != target:
                 stored = store.load(*target) if store is not None else None
-                table = self._table = stored or physics.SpeedTable(*target)
+                table = self._table = stored or physics.SpeedTable(
+                    *target, workers=self._until_cancelled)
+                table.workers = self._until_cancelled
             index = table.base_index(speed)
             pending = [] if index is None else [
                 i for i in range(max(index - NEIGHBOURS, 0),
@@ -174,6 +195,8 @@ class FastPathAnalyzer:
                 table.build_piece(min(pending, key=lambda i: abs(i - index)))
                 if store is not None:
                     store.save(table)
+        except PreparationCancelled:
+            return False
         except InfeasibleSystemError:
             self._unprepared = target, "no taut equilibrium"
             return False

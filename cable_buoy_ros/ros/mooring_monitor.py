@@ -186,7 +186,10 @@ class _AnalysisWorker:
         with self._lock:
             self._stopped = True
             self._lock.notify()
-        self._thread.join(timeout=1.0)  # an analysis in progress finishes on its own
+        self._thread.join(timeout=STOP_WAIT)  # an analysis in progress cannot be stopped
+
+    def running(self) -> bool:
+        return self._thread.is_alive()
 
     def _run(self) -> None:
         while True:
@@ -204,6 +207,10 @@ class _AnalysisWorker:
             self._notify()
 
 
+STOP_WAIT = 2.0
+"""Seconds the shutdown waits for each computing thread (see main: one still computing
+then does not delay the exit)."""
+
 SWITCH_INTERVAL = 0.0002
 """Seconds a thread holds the GIL before CPython hands it to a waiting one (default 0.005)."""
 
@@ -220,8 +227,11 @@ class _TablePreparer:
 
     def stop(self) -> None:
         self._stopped = True
-        self._analyzer.wake()
-        self._thread.join(timeout=1.0)  # a piece in progress finishes on its own
+        self._analyzer.cancel()         # a piece in progress stops at its next sample
+        self._thread.join(timeout=STOP_WAIT)
+
+    def running(self) -> bool:
+        return self._thread.is_alive()
 
     def _run(self) -> None:
         # lowest CPU priority (Linux schedules threads by their own nice value): preparing
@@ -287,6 +297,11 @@ class MooringMonitorNode(Node):
         self._worker.stop()
         self._preparer.stop()
         super().destroy_node()
+
+    def computing(self) -> bool:
+        """Whether a computing thread is still running (after :meth:`destroy_node`: an
+        analysis or a table sample that outlasted the wait)."""
+        return self._worker.running() or self._preparer.running()
 
     # ------------------------------------------------------------ parameters
     def _declare_all(self) -> dict:
@@ -451,6 +466,7 @@ def main(args=None) -> int:
         signal.signal(signal.SIGINT, lambda signum, frame: None)
     # a node that seems hung: ``kill -USR1 PID`` prints every thread's Python stack to stderr
     faulthandler.register(signal.SIGUSR1, all_threads=True)
+    faulthandler.enable(all_threads=True)   # and on a crash (SIGSEGV, SIGABRT, ...)
     rclpy.init(args=args)
     # The fast path's preparing thread is pure Python much of the time; with CPython's
     # default 5 ms switch interval the executor would wait up to that long at every one of
@@ -476,6 +492,13 @@ def main(args=None) -> int:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+    if node is not None and node.computing():
+        # A thread still in numpy/scipy (a 1000-mode analysis takes seconds) while the
+        # interpreter finalizes can crash the exit (SIGSEGV, fresh36): everything is shut
+        # down, so leave without finalizing.
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
     return code
 
 

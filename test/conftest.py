@@ -64,6 +64,12 @@ if str(REPO) not in sys.path:
 
 PARAMS_FILE = REPO / "config" / "table1.yaml"
 
+# Fast DDS (rmw_fastrtps_cpp, Jazzy: Fast DDS 2.14) reads its default participant profile from
+# this variable when its first participant is made: in this process (the probes) and, through
+# node_environment, in every node and bag tool the tests start.  A profile of the user's wins.
+os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE",
+                      str(REPO / "test" / "data" / "fast_discovery.xml"))
+
 # The tests compute in-process as the node, CLI and replay do: with one BLAS thread (their
 # default, blas_threads).  Threaded OpenBLAS on a busy 2-core machine is 10-100x slower.
 from cable_buoy_ros.monitor.threads import limit_blas_threads  # noqa: E402

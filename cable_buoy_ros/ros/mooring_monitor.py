@@ -94,7 +94,7 @@ from rcl_interfaces.msg import (
     SetParametersResult,
 )
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.logging import get_logger
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -213,6 +213,10 @@ then does not delay the exit)."""
 
 SWITCH_INTERVAL = 0.0002
 """Seconds a thread holds the GIL before CPython hands it to a waiting one (default 0.005)."""
+
+SHUTDOWN_CHECK_PERIOD = 1.0
+"""Seconds the executor waits at most before it looks again whether the context is shut
+down (see main)."""
 
 
 class _TablePreparer:
@@ -458,8 +462,8 @@ class MooringMonitorNode(Node):
 def main(args=None) -> int:
     """Entry point: spin until SIGINT/SIGTERM; 0 on a clean exit, 1 on a bad configuration."""
     # SIGINT without KeyboardInterrupt: rclpy's handler, installed by init in front of this
-    # one, shuts the context down, which ends spin (ExternalShutdownException) as SIGTERM
-    # does.  A KeyboardInterrupt would land in whatever Python frame runs -- a finaliser
+    # one, shuts the context down, which ends the spinning (ExternalShutdownException, or
+    # rclpy.ok() false after a wait) as SIGTERM does.  A KeyboardInterrupt would land in whatever Python frame runs -- a finaliser
     # in the middle of a callback prints a traceback and is ignored.  A SIGINT ignored by
     # the parent (a background job) stays ignored.
     if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
@@ -472,11 +476,18 @@ def main(args=None) -> int:
     # default 5 ms switch interval the executor would wait up to that long at every one of
     # its many GIL acquisitions while it runs (a status published late enough to be STALE).
     sys.setswitchinterval(SWITCH_INTERVAL)
+    executor = SingleThreadedExecutor()
     node = None
     code = 0
     try:
         node = MooringMonitorNode()
-        rclpy.spin(node)
+        executor.add_node(node)
+        # rclpy's signal thread wakes the executor first and shuts the context down after
+        # (rclpy 7.1.6): a wait begun in between ends only when something else wakes it.
+        # On simulated time nothing does once /clock stops -- no timer fires -- and a node
+        # hung there after SIGINT (the live bag test's teardown).  So no wait is unbounded.
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=SHUTDOWN_CHECK_PERIOD)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ConfigurationError as exc:
@@ -489,6 +500,7 @@ def main(args=None) -> int:
         if rclpy.ok():
             raise
     finally:
+        executor.shutdown()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()

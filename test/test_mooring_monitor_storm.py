@@ -203,3 +203,52 @@ def test_sigusr1_prints_every_threads_stack_and_the_node_goes_on(ros, monitor_io
     monitor_io.send_current(0.4, 0.0, 1 * S)
     monitor_io.wait_outputs(1 * S)
     assert node.stop(signal.SIGINT) == 0
+
+
+def test_spinning_ends_when_the_context_is_shut_down_without_waking_the_executor(ros_domain):
+    """At SIGINT rclpy's signal thread wakes the executors, then shuts the contexts down from
+    C++, calling none of their on-shutdown callbacks (executor.wake).  An executor back in its
+    wait by then, with no timer due (simulated time, /clock stopped), must still stop: within
+    SHUTDOWN_CHECK_PERIOD.  ``rclpy.spin`` would wait for ever (the test then fails)."""
+    import threading
+
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+
+    from cable_buoy_ros.ros.mooring_monitor import SHUTDOWN_CHECK_PERIOD, spin_until_shutdown
+
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=ros_domain,
+               signal_handler_options=SignalHandlerOptions.NO)
+    node = rclpy.create_node("idle_monitor", context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    spun = threading.Event()
+    woken = node.create_guard_condition(spun.set)
+    errors = []
+
+    def spin():
+        try:
+            spin_until_shutdown(executor)
+        except Exception as exc:   # a wait set made on the shut-down context: also an end
+            errors.append(exc)
+
+    spinner = threading.Thread(target=spin, daemon=True)
+    spinner.start()
+    try:
+        woken.trigger()
+        assert spun.wait(10.0), "the executor ran no callback"
+        time.sleep(0.2)            # long enough for it to be back in its wait, no timer due
+        handle = context._Context__context   # the C++ context, as rclpy's signal thread has it
+        with handle:
+            handle.shutdown()
+        started = time.monotonic()
+        spinner.join(timeout=SHUTDOWN_CHECK_PERIOD + 5.0)
+        assert not spinner.is_alive(), "the executor still waits after the context's shutdown"
+        assert time.monotonic() - started <= SHUTDOWN_CHECK_PERIOD + 1.0
+        assert not errors or not context.ok(), errors
+    finally:
+        executor.shutdown(timeout_sec=1.0)
+        node.destroy_node()
+        context.try_shutdown()

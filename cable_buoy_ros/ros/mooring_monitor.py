@@ -216,7 +216,7 @@ SWITCH_INTERVAL = 0.0002
 
 SHUTDOWN_CHECK_PERIOD = 1.0
 """Seconds the executor waits at most before it looks again whether the context is shut
-down (see main)."""
+down (see spin_until_shutdown)."""
 
 
 class _TablePreparer:
@@ -459,6 +459,20 @@ class MooringMonitorNode(Node):
         return self.get_clock().now().nanoseconds
 
 
+def spin_until_shutdown(executor) -> None:
+    """Spin ``executor`` until its context is shut down, no wait longer than
+    :data:`SHUTDOWN_CHECK_PERIOD`.
+
+    rclpy's signal thread wakes the executors first and shuts the contexts down after
+    (rclpy 7.1.6), without calling the contexts' on-shutdown callbacks: a wait begun in
+    between ends only when something else wakes it.  On simulated time nothing does once
+    /clock stops -- no timer fires -- and a node hung there after SIGINT (the live bag
+    test's teardown).
+    """
+    while executor.context.ok():
+        executor.spin_once(timeout_sec=SHUTDOWN_CHECK_PERIOD)
+
+
 def main(args=None) -> int:
     """Entry point: spin until SIGINT/SIGTERM; 0 on a clean exit, 1 on a bad configuration."""
     # SIGINT without KeyboardInterrupt: rclpy's handler, installed by init in front of this
@@ -482,12 +496,7 @@ def main(args=None) -> int:
     try:
         node = MooringMonitorNode()
         executor.add_node(node)
-        # rclpy's signal thread wakes the executor first and shuts the context down after
-        # (rclpy 7.1.6): a wait begun in between ends only when something else wakes it.
-        # On simulated time nothing does once /clock stops -- no timer fires -- and a node
-        # hung there after SIGINT (the live bag test's teardown).  So no wait is unbounded.
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=SHUTDOWN_CHECK_PERIOD)
+        spin_until_shutdown(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ConfigurationError as exc:

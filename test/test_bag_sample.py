@@ -13,9 +13,10 @@ import yaml
 
 from bag_helpers import REPO, run_cli
 from cable_buoy_ros.bags.bag_io import BagReader
-from cable_buoy_ros.bags.sample_record import (LAST_STAMP_NS, M2_PERIOD_S, SampleRecordConfig,
-                                          current_chunks, generate_current, parameter_events,
-                                          record_events)
+from cable_buoy_ros.bags.sample_record import (LAST_STAMP_NS, M2_PERIOD_S,
+                                               SampleRecordConfig, current_chunks,
+                                               generate_current, parameter_events,
+                                               record_events)
 
 
 @pytest.fixture(scope="module")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -162,7 +163,6 @@ def test_cancel_stops_the_preparation_between_two_direct_computations():
     """The node's shutdown: cancel() stops a table being built before its next direct
     computation (a 200-mode sample takes a large share of a second; a piece, 21 of them),
     counts as no failure, and nothing is prepared after it."""
-    import time
     settings = AnalysisSettings(model="full", mode_count=200)
     analyzer = FastPathAnalyzer()
     started = time.perf_counter()

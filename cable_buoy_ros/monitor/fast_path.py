@@ -183,6 +183,7 @@ class FastPathAnalyzer:
         try:
             if table is None or (table.system, table.settings) != target:
                 stored = store.load(*target) if store is not None else None
+                # cancellable from the new table's mode-count scan on; a stored one's builds
                 table = self._table = stored or physics.SpeedTable(
                     *target, workers=self._until_cancelled)
                 table.workers = self._until_cancelled

@@ -477,9 +477,10 @@ def main(args=None) -> int:
     """Entry point: spin until SIGINT/SIGTERM; 0 on a clean exit, 1 on a bad configuration."""
     # SIGINT without KeyboardInterrupt: rclpy's handler, installed by init in front of this
     # one, shuts the context down, which ends the spinning (ExternalShutdownException, or
-    # rclpy.ok() false after a wait) as SIGTERM does.  A KeyboardInterrupt would land in whatever Python frame runs -- a finaliser
-    # in the middle of a callback prints a traceback and is ignored.  A SIGINT ignored by
-    # the parent (a background job) stays ignored.
+    # the context found shut down after a wait) as SIGTERM does.  A KeyboardInterrupt would
+    # land in whatever Python frame runs -- a finaliser in the middle of a callback prints a
+    # traceback and is ignored.  A SIGINT ignored by the parent (a background job) stays
+    # ignored.
     if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
         signal.signal(signal.SIGINT, lambda signum, frame: None)
     # a node that seems hung: ``kill -USR1 PID`` prints every thread's Python stack to stderr

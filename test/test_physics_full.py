@@ -42,7 +42,10 @@ from cable_buoy_ros.physics.full import (FULL_MODE_COUNT, SHAPE_POINTS, damped_r
 
 TABLE1 = SystemParameters()
 COUNT = 10
-MOORDYN = Path(__file__).resolve().parent / "data" / "moordyn" / "moordyn_reference.json"
+MOORDYN_DATA = Path(__file__).resolve().parent / "data" / "moordyn"
+# Table 1 (buoys of 0, 50, 200 kg) and its 50 kg buoy on a buoyant and a neutral cable
+MOORDYN_REFERENCES = ("moordyn_reference.json", "moordyn_buoyant_reference.json",
+                      "moordyn_neutral_reference.json")
 
 record, report_worst = worst_differences("test_physics_full: worst relative differences", 44)
 
@@ -634,10 +637,16 @@ def test_inextensible_buoy_position_is_shorter_by_the_stretch():
 
 
 # ----------------------------------------------------------- (5) MoorDyn
-def moordyn_cases():
-    if not MOORDYN.exists():
-        return []
-    return json.loads(MOORDYN.read_text())["cases"]
+def moordyn_cases(name: str = "moordyn_reference.json") -> list[dict]:
+    return json.loads((MOORDYN_DATA / name).read_text())["cases"]
+
+
+def moordyn_system(case: dict) -> SystemParameters:
+    """The system of a MoorDyn case: Table 1 with the case's buoy and cable density."""
+    return replace(TABLE1, buoy=replace(TABLE1.buoy, mass=case["buoy_mass"],
+                                        volume=case["buoy_volume"]),
+                   cable=replace(TABLE1.cable,
+                                 density=case.get("cable_density", TABLE1.cable.density)))
 
 
 def identify_reference_modes(reference, chain_hz, tolerance=1e-3):
@@ -652,8 +661,8 @@ def identify_reference_modes(reference, chain_hz, tolerance=1e-3):
     return np.array(numbers)
 
 
-@pytest.mark.skipif(not MOORDYN.exists(), reason="MoorDyn reference not generated yet")
-def test_full_matches_moordyn_free_decays():
+@pytest.mark.parametrize("reference_file", MOORDYN_REFERENCES)
+def test_full_matches_moordyn_free_decays(reference_file):
     """Modes 1-5 of both families within 0.5 % of MoorDyn's free decays (50 segments).
 
     Each MoorDyn frequency is given the mode number of the 50-segment lumped chain of this
@@ -663,13 +672,12 @@ def test_full_matches_moordyn_free_decays():
     family and case).  The table also compares taut and variable_tension at the same
     mode numbers.
     """
-    cases = moordyn_cases()
+    cases = moordyn_cases(reference_file)
     assert cases
     rows, artefacts, worst = [], [], {}
     chains_50 = {}
     for case in cases:
-        system = replace(TABLE1, buoy=replace(TABLE1.buoy, mass=case["buoy_mass"],
-                                              volume=case["buoy_volume"]))
+        system = moordyn_system(case)
         speed = case["current_speed"]
         chains_50[case["buoy_mass"], speed] = LumpedChain(system, speed, 50)
         analyses = {model: analyze(system, speed, 0.0,
@@ -694,7 +702,8 @@ def test_full_matches_moordyn_free_decays():
                 worst[key] = max(worst.get(key, 0.0), float(np.max(np.abs(difference))))
                 rows.append((case["buoy_mass"], speed, model, family, numbers[matched],
                              difference))
-    print(f"\nvs MoorDyn ({len(cases)} cases): relative difference by mode number")
+    print(f"\nvs MoorDyn, {reference_file} ({len(cases)} cases): relative difference "
+          "by mode number")
     for mass, speed, model, family, numbers, difference in rows:
         print(f"  M {mass:5.0f}  V {speed:3.1f}  {model:18s} {family:13s} "
               + " ".join(f"{n}:{d:+.4f}" for n, d in zip(numbers, difference)))
@@ -716,7 +725,61 @@ def test_full_matches_moordyn_free_decays():
     assert all(sum(1 for a in artefacts if a[:3] == key[:3]) <= 1 for key in artefacts)
 
 
-@pytest.mark.skipif(not MOORDYN.exists(), reason="MoorDyn reference not generated yet")
+@pytest.mark.parametrize("reference_file", MOORDYN_REFERENCES)
+def test_equilibrium_matches_moordyns_settled_line(reference_file):
+    """MoorDyn's line settled in the current (50 segments, its node speeds below 1e-9 m/s)
+    against the package's equilibrium: the elastic buoy position within 2 mm and the end
+    tensions within 0.1 N (largest at 2 m/s, where the lumped chain's chords cut the
+    curve; a quarter of that at 100 segments, below)."""
+    for case in moordyn_cases(reference_file):
+        analysis = analyze(moordyn_system(case), case["current_speed"], 0.0,
+                           AnalysisSettings(model="full"))
+        offset = np.linalg.norm(np.subtract(analysis.buoy_position_enu,
+                                            case["settled_buoy_position"]))
+        eq = analysis.equilibrium
+        record("MoorDyn settled buoy position [m, abs.]", offset)
+        assert offset < 2e-3
+        assert abs(float(eq.tension_at_buoy) - case["settled_tension_buoy"]) < 0.1
+        assert abs(float(eq.tension_at_anchor) - case["settled_tension_anchor"]) < 0.1
+
+
+def test_a_buoyant_cable_in_strong_current_needs_the_full_model():
+    """The 50 kg buoy on a buoyant cable (900 kg/m^3, R_w = -123) at 2 m/s, where the three
+    models disagree most: MoorDyn at 50 and 100 segments, extrapolated to infinitely many
+    (``f100 + (f100 - f50) / 3``: its error falls as ``1/N^2``), agrees with ``full`` within
+    1e-5 in modes 1-5 of both families, and its settled buoy comes 4 times closer to the
+    package's equilibrium at 100 segments.  ``taut`` and ``variable_tension`` miss in-plane
+    mode 1 by more than the 20 % lock-in band and out-of-plane mode 1 by 8 %; at 0.5 m/s
+    all three are within 0.5 %."""
+    coarse = next(case for case in moordyn_cases("moordyn_buoyant_reference.json")
+                  if case["current_speed"] == 2.0)
+    fine, = moordyn_cases("moordyn_buoyant_reference_100seg.json")
+    system = moordyn_system(fine)
+    assert system == moordyn_system(coarse) and system.cable.density == 900.0
+    analyses = {model: analyze(system, 2.0, 0.0, AnalysisSettings(model=model, mode_count=5))
+                for model in ("taut", "variable_tension", "full")}
+    for family in ("in_plane", "out_of_plane"):
+        f50, f100 = (np.asarray(case[f"{family}_hz"], float) for case in (coarse, fine))
+        limit = f100 + (f100 - f50) / 3.0
+        difference = getattr(analyses["full"], f"{family}_hz") / limit - 1
+        record(f"MoorDyn extrapolated, buoyant cable, {family}", np.max(np.abs(difference)))
+        assert np.max(np.abs(difference)) < 1e-5
+        for model in ("taut", "variable_tension"):
+            miss = getattr(analyses[model], f"{family}_hz")[0] / limit[0] - 1
+            assert miss < (-0.2 if family == "in_plane" else -0.08)
+    offsets = [np.linalg.norm(np.subtract(analyses["full"].buoy_position_enu,
+                                          case["settled_buoy_position"]))
+               for case in (coarse, fine)]
+    assert 3.0 < offsets[0] / offsets[1] < 5.0
+    slow = next(case for case in moordyn_cases("moordyn_buoyant_reference.json")
+                if case["current_speed"] == 0.5)
+    for model in ("taut", "variable_tension", "full"):
+        analysis = analyze(system, 0.5, 0.0, AnalysisSettings(model=model, mode_count=5))
+        for family in ("in_plane", "out_of_plane"):
+            difference = getattr(analysis, f"{family}_hz") / np.asarray(slow[f"{family}_hz"]) - 1
+            assert np.max(np.abs(difference)) < 5e-3
+
+
 def test_damped_poles_of_moordyn_are_roots_of_the_full_model():
     """The poles MoorDyn's decays with the true drag show (natural frequency and damping
     ratio; the overdamped ones as real poles, ratio 1) are roots of the full model's
@@ -724,8 +787,7 @@ def test_damped_poles_of_moordyn_are_roots_of_the_full_model():
     compared = 0
     print("\nMoorDyn damped poles vs the full model's nearest root")
     for case in moordyn_cases():
-        system = replace(TABLE1, buoy=replace(TABLE1.buoy, mass=case["buoy_mass"],
-                                              volume=case["buoy_volume"]))
+        system = moordyn_system(case)
         speed = case["current_speed"]
         if speed == 0.0:
             continue

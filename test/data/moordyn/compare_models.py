@@ -1,10 +1,11 @@
 #!/usr/bin/env python3
 """Print model / MoorDyn - 1 for the package's taut and variable_tension models.
 
-Reads moordyn_reference.json (next to this file) and analyses every case with
+Reads moordyn_reference.json (next to this file; or another reference named after the
+options, e.g. moordyn_buoyant_reference.json) and analyses every case with
 ``cable_buoy_ros.physics.analyze``; no MoorDyn needed.  Run by hand:
 
-    python test/data/moordyn/compare_models.py [--markdown] [--extrapolated]
+    python test/data/moordyn/compare_models.py [--markdown] [--extrapolated] [FILE]
 
 ``--extrapolated`` compares with ``*_hz_extrapolated`` (MoorDyn at N -> infinity segments,
 see the README) instead of the 50-segment ``*_hz``.
@@ -23,22 +24,32 @@ sys.path.insert(0, str(HERE.parents[2]))
 from cable_buoy_ros.physics import AnalysisSettings, SystemParameters, analyze  # noqa: E402
 
 
-def system_for(mass: float, volume: float) -> SystemParameters:
+def system_for(case: dict) -> SystemParameters:
+    """Table 1 with the case's buoy and cable density."""
     base = SystemParameters()
-    return replace(base, buoy=replace(base.buoy, mass=float(mass), volume=float(volume)))
+    return replace(base, buoy=replace(base.buoy, mass=float(case["buoy_mass"]),
+                                      volume=float(case["buoy_volume"])),
+                   cable=replace(base.cable, density=float(case.get("cable_density",
+                                                                    base.cable.density))))
 
 
 def main() -> int:
     markdown = "--markdown" in sys.argv
     suffix = "_hz_extrapolated" if "--extrapolated" in sys.argv else "_hz"
-    reference = json.loads((HERE / "moordyn_reference.json").read_text())
+    names = [arg for arg in sys.argv[1:] if not arg.startswith("--")]
+    name = names[0] if names else "moordyn_reference.json"
+    reference = json.loads((HERE / name).read_text())
+    if any(f"in_plane{suffix}" not in case for case in reference["cases"]):
+        print(f"compare_models: {name} has no in_plane{suffix} (no segment study)",
+              file=sys.stderr)
+        return 2
     head = "| M [kg] | V [m/s] | model | family | " + " | ".join(
         f"mode {k}" for k in range(1, 6)) + " |"
     print(head if markdown else head.replace("|", " "))
     if markdown:
         print("|" + "---|" * 9)
     for case in reference["cases"]:
-        system = system_for(case["buoy_mass"], case["buoy_volume"])
+        system = system_for(case)
         for model in ("taut", "variable_tension"):
             result = analyze(system, case["current_speed"],
                              settings=AnalysisSettings(model=model, mode_count=5))

@@ -7,6 +7,13 @@ Standalone, run by hand (about 25 min for the 12 cases; the test suite only read
     python test/data/moordyn/make_moordyn_reference.py --check    # extraction self-test only
     python test/data/moordyn/make_moordyn_reference.py --segments 100 --linear-check lin.json
     python test/data/moordyn/make_moordyn_reference.py --merge-linear-check lin.json
+    python test/data/moordyn/make_moordyn_reference.py --params config/table1.yaml \
+        --cable-density 900 --speeds 0.5 1 2 --decimated-dt 0.1 --decay-time 300 --no-damped \
+        --output test/data/moordyn/moordyn_buoyant_reference.json     # another system
+
+``--params`` takes the system from a ROS params file (as ``cable-buoy analyze --params``) with its
+buoy mass and volume as given, instead of Table 1 with the R_w = 5 volume; ``--cable-density``
+overrides the cable density (the buoy volume is then kept, not recomputed).
 
 For every (current V, buoy mass M) it
 
@@ -65,17 +72,23 @@ DEPTH = 100.0              # water depth [m]; anchor on the seabed at z = -DEPTH
 UNDAMPED_CD_SCALE = 1e-8   # decay run: Cd * 1e-8, U * 1e4
 UNDAMPED_U_SCALE = 1e4
 SAMPLE_DT = 0.01           # recording interval of the node positions [s]
-DECIMATED_DT = 0.2         # analysis interval after the anti-alias low-pass [s] (Nyquist 2.5 Hz)
+DECIMATED_DT = 0.2         # analysis interval after the anti-alias low-pass [s] (Nyquist 2.5 Hz);
+                           # --decimated-dt (0.1 for a light cable, whose mode 5 is near 2.8 Hz)
 DAMPED_DECIMATED_DT = 0.1  # same for the damped decays (Nyquist 5 Hz)
 UNDAMPED_AMPLITUDE = 5e-5  # perturbation scale [m]: geometric nonlinearity (combination tones,
                            # mean shift) ~ a/L relative; numerical noise ~1e-14 m
 DAMPED_AMPLITUDE = 2e-4    # [m]: motion velocities << current (linear drag damping)
 SETTLE_BA = -0.2           # axial damping (fraction of critical, per segment) while settling
+TABLE1_DENSITY = 4104.52   # cable density the default dtM is for; a lighter cable's highest
+                           # axial chain mode is faster (omega ~ 1/sqrt(rho_c)): dtM scales along
 
 
 # ----------------------------------------------------------------------------- system
-def system_for(mass: float) -> SystemParameters:
-    """Table 1 system with buoy dry mass ``mass`` and net buoyancy 5 m_e g L."""
+def system_for(mass: float, given: SystemParameters | None = None) -> SystemParameters:
+    """Table 1 system with buoy dry mass ``mass`` and net buoyancy 5 m_e g L; or the ``given``
+    system (--params, --cable-density) with buoy dry mass ``mass``, its buoy volume kept."""
+    if given is not None:
+        return replace(given, buoy=replace(given.buoy, mass=float(mass)))
     base = SystemParameters()
     volume = (5.0 * base.cable_wet_weight_per_length * base.cable.length + mass * base.gravity) \
         / (base.water_density * base.gravity)
@@ -314,7 +327,7 @@ def undamped_frequencies(records: np.ndarray, dt: float, count: int = 5, min_hz:
     decimated = lowpass_decimate(records, dt, DECIMATED_DT)
     poles, amplitudes, sv = esprit(decimated, DECIMATED_DT)
     table = pole_table(poles, amplitudes, DECIMATED_DT)
-    largest = max(item["amplitude"] for item in table if item["hz"] < 2.2)
+    largest = max(item["amplitude"] for item in table if item["hz"] < 0.44 / DECIMATED_DT)
     if expected is None:
         modes = [item for item in table
                  if item["hz"] > min_hz and item["amplitude"] > 5e-3 * largest]
@@ -574,8 +587,8 @@ def damped_modes(records, undamped_hz, dt=SAMPLE_DT, modes=3):
 
 
 def run_case(speed, mass, segments, dt, workdir, log, decay_time=None, damped=True,
-             settle_time=None, families=("in_plane", "out_of_plane")):
-    system = system_for(mass)
+             settle_time=None, families=("in_plane", "out_of_plane"), given=None):
+    system = system_for(mass, given)
     start = time.perf_counter()
     state, positions, info = settled_state(system, speed, segments, dt, workdir, log, settle_time)
     settle_wall = time.perf_counter() - start
@@ -587,6 +600,7 @@ def run_case(speed, mass, segments, dt, workdir, log, decay_time=None, damped=Tr
         "current_speed": speed,
         "buoy_mass": mass,
         "buoy_volume": system.buoy_displaced_volume,
+        "cable_density": system.cable.density,
     }
     family_wall = {}
     diagnostics = {"settle": info, "axial_buoy_mode_hz_estimate": f_axial}
@@ -707,11 +721,21 @@ def merge_segment_study(output: Path, checks_path: Path) -> None:
 
 
 def main(argv=None) -> int:
+    global DECIMATED_DT
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--segments", type=int, default=50)
     parser.add_argument("--dt", type=float, default=None, help="MoorDyn dtM [s]")
     parser.add_argument("--speeds", type=float, nargs="*", default=[0.0, 0.5, 1.0, 2.0])
-    parser.add_argument("--masses", type=float, nargs="*", default=[50.0, 200.0, 0.0])
+    parser.add_argument("--masses", type=float, nargs="*", default=None,
+                        help="buoy dry masses [kg] (default 50 200 0; with --params the file's)")
+    parser.add_argument("--params", type=Path, default=None,
+                        help="ROS params file (as cable-buoy analyze): the system as given, "
+                             "buoy volume included, instead of Table 1 with the R_w = 5 volume")
+    parser.add_argument("--cable-density", type=float, default=None,
+                        help="cable density [kg/m^3] instead of the file's or Table 1's "
+                             "(the buoy volume is kept)")
+    parser.add_argument("--decimated-dt", type=float, default=DECIMATED_DT,
+                        help="analysis interval of the undamped decays [s] (Nyquist 1/2dt)")
     parser.add_argument("--output", type=Path, default=HERE / "moordyn_reference.json")
     parser.add_argument("--diagnostics", type=Path, default=Path(tempfile.gettempdir())
                         / "moordyn_reference_diagnostics.json")
@@ -730,10 +754,23 @@ def main(argv=None) -> int:
     if args.merge_linear_check is not None:
         merge_segment_study(args.output, args.merge_linear_check)
         return 0
+    DECIMATED_DT = args.decimated_dt
+    given = None
+    if args.params is not None or args.cable_density is not None:
+        if args.params is not None:
+            from cable_buoy_ros.tools.cli import load_model
+            given = load_model(str(args.params))[0]
+        else:
+            given = SystemParameters()
+        if args.cable_density is not None:
+            given = replace(given, cable=replace(given.cable, density=args.cable_density))
+    masses = args.masses if args.masses is not None else (
+        [50.0, 200.0, 0.0] if args.params is None else [given.buoy.mass])
     accuracy = extraction_self_test() if args.linear_check is None else None
     if args.check:
         return 0
-    dt = args.dt or 3e-4 * 50.0 / args.segments
+    density = given.cable.density if given is not None else TABLE1_DENSITY
+    dt = args.dt or 3e-4 * 50.0 / args.segments * math.sqrt(min(1.0, density / TABLE1_DENSITY))
     workdir = Path(tempfile.mkdtemp(prefix="moordyn_ref_"))
 
     def log(text):
@@ -741,9 +778,9 @@ def main(argv=None) -> int:
 
     if args.linear_check is not None:
         checks = json.loads(args.linear_check.read_text()) if args.linear_check.exists() else []
-        for mass in args.masses:
+        for mass in masses:
             for speed in args.speeds:
-                system = system_for(mass)
+                system = system_for(mass, given)
                 t0 = time.perf_counter()
                 state, positions, info = settled_state(system, speed, args.segments, dt,
                                                        workdir, log, args.settle_time)
@@ -767,16 +804,20 @@ def main(argv=None) -> int:
         "dt": dt,
         "sample_dt": SAMPLE_DT,
         "time_scheme": "RK4",
+        "decimated_dt": DECIMATED_DT,
+        "params_file": None if args.params is None else str(args.params),
+        "cable_density": density,
         "extraction_self_test_max_rel_error": accuracy,
         "cases": [],
     }
     diagnostics = []
-    for mass in args.masses:
+    for mass in masses:
         for speed in args.speeds:
             log(f"case M = {mass:g} kg, V = {speed:g} m/s, {args.segments} segments, dtM = {dt:g}")
             case, diag = run_case(speed, mass, args.segments, dt, workdir, log,
                                   decay_time=args.decay_time, damped=not args.no_damped,
-                                  settle_time=args.settle_time, families=args.families)
+                                  settle_time=args.settle_time, families=args.families,
+                                  given=given)
             result["cases"].append(case)
             diagnostics.append({"current_speed": speed, "buoy_mass": mass, **diag})
             result["cases"].sort(key=lambda c: (c["buoy_mass"], c["current_speed"]))

@@ -371,6 +371,34 @@ def test_the_chain_decouples_too(chains):
     assert np.max(np.abs(jacobian[np.ix_(plane, across)])) < 1e-8 * np.max(np.abs(jacobian))
 
 
+# cables whose buoyancy is 5 and 0.76 times the buoy's net buoyancy (R_w = -0.20, -1.32),
+# where the models differ most: (cable density [kg/m^3], diameter [m], buoy volume [m^3], V)
+STRONGLY_BUOYANT = {"R_w -0.20 at 2 m/s": (300.0, 0.05, 0.06, 2.0),
+                    "R_w -1.32 at 3 m/s": (900.0, 0.15, TABLE1.buoy.volume, 3.0)}
+
+
+@pytest.mark.parametrize("case", STRONGLY_BUOYANT)
+def test_full_matches_the_lumped_chain_on_a_strongly_buoyant_cable(case):
+    """The lowest 4 modes of both families within 1e-4 of the chain (Richardson 100/200
+    segments), where taut and variable_tension put in-plane mode 1 at less than half (a
+    seventeenth for taut at R_w -1.32: 0.0069 against 0.115 Hz)."""
+    density, diameter, volume, speed = STRONGLY_BUOYANT[case]
+    system = replace(TABLE1, cable=replace(TABLE1.cable, density=density, diameter=diameter),
+                     buoy=replace(TABLE1.buoy, volume=volume))
+    analyses = {model: analyze(system, speed, 0.0, AnalysisSettings(model=model, mode_count=4))
+                for model in ("taut", "variable_tension", "full")}
+    chain = {n: LumpedChain(system, speed, n) for n in (100, 200)}
+    for family, components in (("in_plane", (0, 2)), ("out_of_plane", (1,))):
+        extrapolated = richardson(*(chain[n].frequencies(components, 4) for n in (100, 200)))
+        difference = getattr(analyses["full"], f"{family}_hz")[:4] / extrapolated - 1
+        record(f"lumped chain (Richardson) vs full, strongly buoyant, {family}",
+               np.max(np.abs(difference)))
+        assert np.max(np.abs(difference)) < 1e-4
+        if family == "in_plane":
+            for model in ("taut", "variable_tension"):
+                assert analyses[model].in_plane_hz[0] < 0.5 * extrapolated[0]
+
+
 # ----------------------------------------------------------- (4) damping
 @pytest.mark.parametrize("speed", (0.5, 1.0, 2.0))
 def test_damping_matches_the_lumped_chain(speed):

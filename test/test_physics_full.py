@@ -772,9 +772,9 @@ def test_equilibrium_matches_moordyns_settled_line(reference_file):
 
 
 def test_a_buoyant_cable_in_strong_current_needs_the_full_model():
-    """The 50 kg buoy on a buoyant cable (900 kg/m^3, R_w = -123) at 2 m/s, where the three
-    models disagree most: MoorDyn at 50 and 100 segments, extrapolated to infinitely many
-    (``f100 + (f100 - f50) / 3``: its error falls as ``1/N^2``), agrees with ``full`` within
+    """The 50 kg buoy on a buoyant cable (900 kg/m^3, R_w = -123) at 2 m/s, the MoorDyn case
+    where the three models disagree most: MoorDyn at 50 and 100 segments, extrapolated to
+    infinitely many (:func:`richardson`: its error falls as ``1/N^2``), agrees with ``full`` within
     1e-5 in modes 1-5 of both families, and its settled buoy comes 4 times closer to the
     package's equilibrium at 100 segments.  ``taut`` and ``variable_tension`` miss in-plane
     mode 1 by more than the 20 % lock-in band and out-of-plane mode 1 by 8 %; at 0.5 m/s
@@ -788,7 +788,7 @@ def test_a_buoyant_cable_in_strong_current_needs_the_full_model():
                 for model in ("taut", "variable_tension", "full")}
     for family in ("in_plane", "out_of_plane"):
         f50, f100 = (np.asarray(case[f"{family}_hz"], float) for case in (coarse, fine))
-        limit = f100 + (f100 - f50) / 3.0
+        limit = richardson(f50, f100)
         difference = getattr(analyses["full"], f"{family}_hz") / limit - 1
         record(f"MoorDyn extrapolated, buoyant cable, {family}", np.max(np.abs(difference)))
         assert np.max(np.abs(difference)) < 1e-5

@@ -443,6 +443,48 @@ def test_damping_matches_the_lumped_chain(speed):
     assert np.all(modes.out_of_plane_damping_ratio > 0)
 
 
+BUOYANT_DAMPING = {"MoorDyn's buoyant cable (R_w -123) at 2 m/s": (900.0, TABLE1.cable.diameter,
+                                                                   TABLE1.buoy.volume, 2.0),
+                   **STRONGLY_BUOYANT}
+
+
+@pytest.mark.parametrize("case", BUOYANT_DAMPING)
+def test_damping_on_a_buoyant_cable_is_the_chains(case):
+    """Where the damping is far from proportional (zeta up to 5 in the lowest modes), which
+    damped root an undamped mode is matched to is a choice (the chain's own MAC matching
+    pairs some modes with a neighbour's root), so what is compared is free of it: the full
+    model's damped roots in the range of the lowest modes are the chain's (Richardson
+    100/200 segments: within 2e-4), and each published damping ratio is that of one of the
+    chain's roots -- an oscillating root's ``-Re s / |s|``, or for an overdamped mode one of
+    the real roots ``-omega (zeta +- sqrt(zeta^2 - 1))`` -- within the projection's error
+    (DAMPING_BASIS: 2.8e-3 at the worst here)."""
+    density, diameter, volume, speed = BUOYANT_DAMPING[case]
+    system = replace(TABLE1, cable=replace(TABLE1.cable, density=density, diameter=diameter),
+                     buoy=replace(TABLE1.buoy, volume=volume))
+    eq = solve_equilibrium(system, speed)
+    modes = full_modes(system, eq)
+    for family, components in (("in_plane", (0, 2)), ("out_of_plane", (1,))):
+        coarse, fine = (LumpedChain(system, speed, n).damping(components, COUNT)[1]
+                        for n in (100, 200))
+        chain_roots = np.array([richardson(coarse[np.argmin(np.abs(coarse - root))], root)
+                                for root in fine])
+        omega = 2 * math.pi * modes.hz(family)[:COUNT]
+        roots = damped_roots(system, eq, family)
+        for root in roots[np.abs(roots) < 0.7 * omega[-1]]:
+            nearest = np.min(np.abs(chain_roots - root)) / abs(root)
+            record(f"damped roots, full vs chain (Richardson), buoyant, {family}", nearest)
+            assert nearest < 2e-4
+        oscillating = chain_roots[np.abs(chain_roots.imag) > 1e-9 * np.abs(chain_roots)]
+        for mode_omega, zeta in zip(omega, modes.damping_ratio(family)[:COUNT]):
+            if zeta < 1.0:
+                miss = np.min(np.abs(-oscillating.real / np.abs(oscillating) - zeta)) / zeta
+            else:
+                real_roots = -mode_omega * (zeta + np.array([1.0, -1.0]) * math.sqrt(zeta**2 - 1))
+                miss = min(np.min(np.abs(chain_roots - root)) / abs(root) for root in real_roots)
+            record(f"damping ratio as a chain root, buoyant, {family}", miss)
+            assert miss < 5e-3
+
+
 # ----------------------------------------------------------- undamped eigenvalues real
 def test_eigenvalues_are_real_and_frequencies_ascend():
     for mass in BUOY_MASSES:

@@ -1,5 +1,9 @@
 """ament_python build of cable_buoy_ros (colcon) that is also a plain pip-installable package.
 
+Its run-time dependencies are declared where each installer looks: ``package.xml`` for
+rosdep on a ROS machine, ``requirements.txt`` (pinned) for pip; ``install_requires`` names
+only setuptools, as ament_python packages do.
+
 Console scripts go to ``<prefix>/lib/cable_buoy_ros`` for colcon (see setup.cfg, that is
 where ``ros2 run`` looks); a pip install (wheel or editable) puts them in the
 environment's ``bin``.  ``config/*.yaml``, ``data/*`` and the ament index marker are

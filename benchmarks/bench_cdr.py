@@ -1,9 +1,9 @@
-"""Per-message cost of cable_buoy_ros.monitor.cdr against rclpy (messages.py + serialize_message).
+"""Per-message cost of cable_buoy_ros.monitor.cdr against rclpy (test/rclpy_messages.py + serialize_message).
 
     python benchmarks/bench_cdr.py
 
 Prints microseconds per message (best of several timeit repeats) for the batched
-analysis outputs of 1000 Table 1 analyses (all five messages together), the
+analysis outputs of 1000 Table 1 analyses (all seven messages together), the
 diagnostics message of a real monitor status (36 key/values, 1.4 kB of text)
 and the TwistStamped decoder, each next to the rclpy path it replaces.  The
 analysis outputs are broken down into the encoders (on arrays gathered

@@ -42,6 +42,7 @@ mooring_monitor:
     diagnostic_updater:
       period: 1.0                     # s between diagnostics (and at once on a change)
     fast_path: true                   # answer from the table over current speed once prepared
+    table_store: ""                   # directory keeping the tables between runs; "" = not kept
     blas_threads: 1                   # 0 = one per core; 1 is faster here and reproducible
     mooring_id: ""                    # diagnostic hardware_id; "" = the namespace ("mooring")
     frame_id: ""                      # "" = "<namespace>/anchor" ("anchor" in the root namespace)

@@ -33,6 +33,7 @@ NODE_ONLY = {   # the node's options in config/table1.yaml: every one, at its de
     "stale_timeout": 10.0,
     "diagnostic_updater.period": 1.0,
     "fast_path": True,
+    "table_store": "",
     "blas_threads": 1,
     "mooring_id": "",
     "frame_id": "",

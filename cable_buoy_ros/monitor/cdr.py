@@ -3,9 +3,10 @@
 The offline replay writes tens of thousands of messages per second; building
 rclpy messages and serialising them costs about 1.5 ms per analysis.  This
 module writes the same serialised bytes directly: every encoder returns what
-``rclpy.serialization.serialize_message`` returns for the corresponding
-:mod:`cable_buoy_ros.ros.messages` builder, and :func:`decode_twist_stamped` reads
-what ``deserialize_message(data, TwistStamped)`` reads.
+``rclpy.serialization.serialize_message`` returns for the same message built with
+rclpy (``test/rclpy_messages.py``, the test oracle, builds them from the functions
+below), and :func:`decode_twist_stamped` reads what
+``deserialize_message(data, TwistStamped)`` reads.
 
 Wire format: plain little-endian CDR (encapsulation ``00 01 00 00``) as Fast
 CDR writes it for ROS 2 (XCDR1 alignment: every primitive aligned to its size,
@@ -18,10 +19,9 @@ zeros.  Every other byte is identical.
 
 The numbers the outputs carry beyond the physics results (the cable's
 tangent quaternions, its tension colours, the label text, the equilibrium
-values) are computed here, by the functions both paths use:
-:mod:`cable_buoy_ros.ros.messages` builds its rclpy messages from them too, so the
-two give identical floats by construction.  This module does not import
-rclpy.
+values) are computed here, once: the node publishes these bytes too (through
+rclpy's serialized publishing), so the node and the replay give identical floats by
+construction.  This module does not import rclpy.
 
 Encoders batched over N messages build each message layout once (cached on
 what fixes it: frame id, point and mode counts), copy its template into an

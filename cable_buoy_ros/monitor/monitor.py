@@ -59,7 +59,8 @@ the highest of the active conditions, the message joins the non-OK ones with
 * ERROR: the latest current was rejected (until the next accepted current); the
   latest parameter input was rejected (until the next accepted one); the latest
   analysis failed (until one succeeds);
-* WARN: the VIV warning is active;
+* WARN: the VIV warning is active, or a source sheds over several modes at once
+  (strumming, with ``viv.warn_strumming`` and without ``viv.warn_multi_mode``);
 * OK otherwise.
 
 VIV warning hysteresis

@@ -98,9 +98,10 @@ class ClosedFormComparison:
     """Deviation of the closed form (eqs 17–20) from the numerical solution.
 
     Deviations are the largest relative differences along the cable of the
-    angle and of the tension.  ``valid`` requires eq (21), R_w > 2, and both
-    deviations within the paper's stated accuracy (2 % angle, 0.4 % tension)
-    scaled by ``tolerance_factor``.
+    angle and of the tension.  ``valid`` requires the cable's wet weight to be a
+    small share of the net buoyancy, ``|m_e g L / (B - W)| < 1/2`` (eq 21's
+    R_w > 2 for a heavy cable), and both deviations within the tolerances
+    (default: the paper's stated accuracy, 2 % angle and 0.4 % tension).
     """
 
     angle_deviation: float

@@ -29,6 +29,8 @@ topic                            type                                  QoS
 ``~/equilibrium``                std_msgs/Float64MultiArray            "
 ``~/cable_shape``                nav_msgs/Path                         "
 ``~/markers``                    visualization_msgs/MarkerArray        "
+``~/in_plane_damping_ratios``    std_msgs/Float64MultiArray            "
+``~/out_of_plane_damping_ratios`` std_msgs/Float64MultiArray           "
 ``/diagnostics``                 diagnostic_msgs/DiagnosticArray       "
 ===============================  ====================================  ==========================
 

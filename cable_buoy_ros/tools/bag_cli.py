@@ -1,4 +1,4 @@
-"""Bag subcommands of ``cable-buoy``: make-sample-bag, replay, plot, demo.
+"""Bag subcommands of ``cable-buoy``: make-sample-bag, replay, replay-archive, plot, demo.
 
 ``cli.py`` calls :func:`register` with its subparsers action.  Each command's
 ``run(args)`` returns the exit status: 0 on success, 2 after printing one line
@@ -164,7 +164,7 @@ def _demo(args) -> int:
 
 
 def register(subparsers) -> None:
-    """Add make-sample-bag, replay, plot and demo to ``subparsers`` (argparse)."""
+    """Add make-sample-bag, replay, replay-archive, plot and demo to ``subparsers``."""
     p = subparsers.add_parser(
         "make-sample-bag", help="write a synthetic tidal current record as a rosbag2 bag",
         description="Synthetic 1 Hz current record (M2 tide, drift, turbulence, a veer) on "

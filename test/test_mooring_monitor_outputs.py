@@ -94,6 +94,24 @@ def test_equilibrium_path_and_markers_content(monitor_io, launch_node):
     assert math.atan2(values["buoy_north"], values["buoy_east"]) == \
         pytest.approx(math.atan2(north, east))
     assert 0 < values["buoy_up"] < system.cable.length * 1.01
+    # the rest from their definitions, on Table 1's inputs
+    assert values["bearing"] == pytest.approx(315.0, rel=1e-12)   # flowing to the north-west
+    wet_weight = (system.cable.density - system.water_density) * system.gravity \
+        * math.pi / 4 * system.cable.diameter**2 * system.cable.length         # m_e g L
+    net = (system.water_density * system.buoy.volume - system.buoy.mass) * system.gravity
+    assert values["weight_ratio"] == pytest.approx(net / wet_weight, rel=1e-12)
+    assert values["cable_weight_fraction"] == pytest.approx(wet_weight / net, rel=1e-12)
+    assert values["strain"] == pytest.approx(
+        values["tension_buoy"] / system.cable.axial_stiffness, rel=1e-12)
+    load = np.array([values[f"anchor_load_{axis}"] for axis in ("east", "north", "up")])
+    assert np.linalg.norm(load) == pytest.approx(values["tension_anchor"], rel=1e-12)
+    assert math.atan2(load[2], math.hypot(load[0], load[1])) == \
+        pytest.approx(values["angle_anchor"], rel=1e-12)
+    assert math.atan2(load[1], load[0]) == pytest.approx(math.atan2(north, east), rel=1e-12)
+    assert values["closed_form_valid"] in (0.0, 1.0)
+    assert (values["closed_form_valid"] == 1.0) == (
+        values["closed_form_angle_deviation"] <= 0.02
+        and values["closed_form_tension_deviation"] <= 0.004 and values["weight_ratio"] > 2)
 
     # path: anchor frame, input stamp, the shape from the anchor (origin) to the buoy
     path = outputs["cable_shape"]

@@ -99,7 +99,7 @@ def test_parameter_service_rejections_change_nothing(ros, monitor_io, launch_nod
         ({"cable.length": -1.0}, "range"),                 # descriptor range
         ({"cable.axial_stiffness": 0.0}, "must be > 0"),   # exclusive minimum: physics reason
         ({"cable.length": "long"}, "type"),
-        ({"gravity": math.nan}, ""),
+        ({"gravity": math.nan}, "value: nan"),           # the descriptor range: NaN is out
         ({"modes.model": "exact"}, "modes.model"),
         ({"modes.count": 0}, "range"),
         ({"buoy.volume": volume_for_weight_ratio(0.9)}, "R_w"),   # no taut equilibrium at all

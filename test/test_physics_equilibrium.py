@@ -94,19 +94,27 @@ def test_a_cable_far_more_buoyant_than_the_buoy_matches_dop853(density, diameter
     assert np.all((eq.angle > 0) & (eq.angle <= math.pi / 2))
 
 
-def test_table1_takes_one_rk4_step_per_interval_up_to_3_4_m_s():
-    """The substeps change nothing where the cable turns little: Table 1 up to 3.4 m/s (its
-    MoorDyn validation goes to 2 m/s), two from 3.5 m/s."""
-    from cable_buoy_ros.physics.equilibrium import MAX_STEP_TURN
-    speeds = np.linspace(0.0, 3.4, 35)
-    tension = np.hypot(TABLE1.net_buoyancy, TABLE1.buoy_drag(speeds))      # P^L
-    bound = (abs(TABLE1.cable_wet_weight_per_length) + TABLE1.cable_drag_per_length(speeds)) \
-        / tension * TABLE1.cable.length / 32
-    assert np.max(bound) < MAX_STEP_TURN
-    faster = 3.5
-    assert (abs(TABLE1.cable_wet_weight_per_length) + TABLE1.cable_drag_per_length(faster)) \
-        / np.hypot(TABLE1.net_buoyancy, TABLE1.buoy_drag(faster)) * TABLE1.cable.length / 32 \
-        > MAX_STEP_TURN
+def test_table1_takes_one_rk4_step_per_interval_up_to_3_4_m_s(monkeypatch):
+    """The substeps change nothing where the cable turns little: the solver integrates
+    Table 1 in one RK4 step per interval up to 3.4 m/s (its MoorDyn validation goes to
+    2 m/s), two from 3.5 m/s, for one speed and for a vectorised sweep alike."""
+    from cable_buoy_ros.physics import equilibrium
+    taken = []
+    integrate = equilibrium._integrate
+
+    def counting(*args):
+        taken.append(args[-1])            # substeps per interval
+        return integrate(*args)
+
+    monkeypatch.setattr(equilibrium, "_integrate", counting)
+    for speed in np.linspace(0.0, 3.4, 35):
+        solve_equilibrium(TABLE1, float(speed))
+    solve_equilibrium(TABLE1, np.linspace(0.0, 3.4, 35))
+    assert taken == [1] * 36
+    taken.clear()
+    solve_equilibrium(TABLE1, 3.5)
+    solve_equilibrium(TABLE1, np.array([1.0, 3.5]))
+    assert taken == [2, 1, 2]
 
 
 @pytest.mark.parametrize("speed", (0.0, 0.25, 0.5, 1.0, 2.0, 3.0, 4.0))
@@ -344,14 +352,12 @@ def test_moorpy_elastic_catenary_with_buoy_drag(speed):
     assert abs(float(eq.buoy_offset[1]) - (buoy[2] + 200.0)) < 2e-4
 
 
-@pytest.mark.skip(reason=(
-    "MoorPy 1.3 cannot represent eq (16)'s current drag faithfully: Line.staticSolve sums the "
-    "segment drags of the previous profile into one vector fCurrent and applies fCurrent/L as "
-    "a *uniform* load combined with the weight (a catenary in a tilted plane), instead of the "
-    "local normal drag q sin^2(theta(S)); for Table 1 its anchor load is 0.2 % off at 1 m/s "
-    "and ~25 % off at 2 m/s, so it is not an independent reference for the drag case"))
-def test_moorpy_with_cable_drag():
-    raise AssertionError("not a faithful reference")
+# No MoorPy test with cable drag: MoorPy 1.3 cannot represent eq (16)'s current drag
+# faithfully (Line.staticSolve sums the segment drags of the previous profile into one
+# vector fCurrent and applies fCurrent/L as a *uniform* load combined with the weight, a
+# catenary in a tilted plane, instead of the local normal drag q sin^2(theta(S)); for
+# Table 1 its anchor load is 0.2 % off at 1 m/s and ~25 % off at 2 m/s).  The drag case is
+# checked against the DOP853 reference above and MoorDyn's settled line (test_physics_full).
 
 
 # ----------------------------------------------------------- Table 1

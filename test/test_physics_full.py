@@ -677,8 +677,9 @@ def test_switch_to_variable_tension_is_smooth(speed):
     print(f"  at the switch (modes {n}, {n + 1}): {switch:.2e}")
     # far below the relative mode spacing (~1/n), so the joined spectrum stays ordered
     assert switch < 0.1 / n
-    # the low modes differ by far more: the reason for the full model
-    assert max(abs(in_plane[0]), abs(out_of_plane[0])) > 10 * switch or speed < 1
+    # mode 1 differs by more than ten times as much (13x at 0.5 m/s, 140x at 1 m/s, 310x
+    # at 2 m/s): the reason for the full model
+    assert max(abs(in_plane[0]), abs(out_of_plane[0])) > 10 * switch
 
 
 def test_analyze_batch_full_is_analyze_one_by_one():
@@ -866,7 +867,9 @@ def test_damped_poles_of_moordyn_are_roots_of_the_full_model():
             roots = damped_roots(system, eq, family)
             natural = np.abs(roots) / (2 * math.pi)
             ratio = -roots.real / np.abs(roots)
-            for pole in case.get(f"{family}_damped_poles", []):
+            poles = case[f"{family}_damped_poles"]   # every moving case has some
+            assert poles, f"no damped {family} poles at {speed} m/s, M {case['buoy_mass']} kg"
+            for pole in poles:
                 distance = np.abs(natural / pole["natural_hz"] - 1) \
                     + np.abs(ratio - pole["damping_ratio"])
                 nearest = int(np.argmin(distance))
@@ -885,5 +888,4 @@ def test_damped_poles_of_moordyn_are_roots_of_the_full_model():
                 assert abs(natural[nearest] / pole["natural_hz"] - 1) < tolerance
                 assert abs(ratio[nearest] - pole["damping_ratio"]) < tolerance
                 compared += 1
-    if compared == 0:
-        pytest.skip("no damped poles in the MoorDyn reference yet")
+    print(f"  {compared} poles compared")

@@ -10,7 +10,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pytest
 
-from cable_buoy_ros.physics import SystemParameters
+from cable_buoy_ros.physics import SystemParameters, analyze
 
 CLI = [sys.executable, "-m", "cable_buoy_ros.tools.cli"]
 
@@ -141,8 +141,15 @@ def test_analyze_json_has_damping_ratios_aligned_with_the_frequencies():
         assert all(r is not None and r > 0 for r in ratios)
     east, north, up = full["equilibrium"]["buoy_position"]
     inextensible = full["equilibrium"]["buoy_position_inextensible"]
-    # the elastic cable is longer by about the mean strain P/EA (a few 1e-4 of 40 m)
+    # the elastic cable is longer by its mean strain P/EA: between the anchor's and the
+    # buoy's (3.3e-4 of 40 m between 3.0e-4 and 3.7e-4; Table 1's EA)
     stretch = math.hypot(east, up) / math.hypot(inextensible[0], inextensible[2]) - 1
-    assert 1e-4 < stretch < 1e-3
+    axial_stiffness = 3.1e6
+    assert full["equilibrium"]["tension_anchor"] / axial_stiffness < stretch \
+        < full["equilibrium"]["tension_buoy"] / axial_stiffness
+    # the numbers are the core's own (the command adds no physics of its own)
+    direct = analyze(SystemParameters(), 1.0, 0.0)
+    assert full["in_plane_damping_ratio"] == direct.in_plane_damping_ratio.tolist()
+    assert full["out_of_plane_hz"] == direct.out_of_plane_hz.tolist()
     taut = json.loads(run("analyze", "--current", "1.0", "--model", "taut", "--json").stdout)
     assert taut["in_plane_damping_ratio"] == [None] * 6    # no drag in the model

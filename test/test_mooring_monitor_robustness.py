@@ -77,9 +77,9 @@ def test_the_maximum_mode_count_does_not_stall_the_node(ros, monitor_io, launch_
     outputs = monitor_io.wait_outputs(1 * S, timeout=120)
     took = time.monotonic() - started
     assert len(outputs["in_plane"].data) == 1000
+    assert answered and max(answered) < 1.0, answered     # asked while it was computing
     if took > 2.5:   # the analysis outlasted the diagnostics period: they kept coming
         assert len(monitor_io.inbox["diagnostics"]) - ticks_before >= 2
-        assert answered and max(answered) < 1.0, answered
     print(f"modes.count 1000 at 2 m/s: analysed in {took:.1f} s, parameter service "
           f"answered in <= {1e3 * max(answered or [0]):.0f} ms meanwhile")
 

@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import scipy.sparse as sparse
+from scipy.integrate import simpson
 from scipy.linalg import eig
 from scipy.sparse.linalg import eigs
 
@@ -699,9 +700,16 @@ def test_inextensible_buoy_position_is_shorter_by_the_stretch():
     stretched = np.asarray(analysis.buoy_position_enu)
     rigid = np.asarray(analysis.buoy_position_inextensible)
     eq = analysis.equilibrium
-    # the chord shrinks by about int eps dS projected on the buoy direction
-    stretch = np.trapezoid(eq.tension / TABLE1.cable.axial_stiffness, eq.arc_length)
-    assert 0.5 * stretch < np.linalg.norm(stretched) - np.linalg.norm(rigid) < stretch
+    # both are the integral of (cos theta, sin theta) along the cable, stretched by 1 + P/EA
+    # or not: Simpson's rule on the equilibrium grid gives them within 1.4e-7 m (the stretch
+    # moves the buoy by 12 mm)
+    for position, stretch in ((stretched, 1.0 + eq.tension / TABLE1.cable.axial_stiffness),
+                              (rigid, 1.0)):
+        horizontal = simpson(stretch * np.cos(eq.angle), x=eq.arc_length)
+        vertical = simpson(stretch * np.sin(eq.angle), x=eq.arc_length)
+        assert abs(math.hypot(position[0], position[1]) - horizontal) < 1e-6
+        assert abs(position[2] - vertical) < 1e-6
+    assert np.linalg.norm(stretched - rigid) > 1e-2
     # same heading: the horizontal parts are parallel
     assert abs(stretched[0] * rigid[1] - stretched[1] * rigid[0]) < 1e-9
     assert analysis.to_dict()["equilibrium"]["buoy_position_inextensible"] == rigid.tolist()

@@ -3,6 +3,7 @@
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
@@ -10,7 +11,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pytest
 
-from cable_buoy_ros.physics import SystemParameters, analyze
+from cable_buoy_ros.physics import AnalysisSettings, SystemParameters, analyze
 
 CLI = [sys.executable, "-m", "cable_buoy_ros.tools.cli"]
 
@@ -58,6 +59,19 @@ def test_current_vector_sets_the_plane():
 def test_human_table_and_variable_tension_model():
     text = run("analyze", "--model", "variable_tension", "--modes", "3").stdout
     assert "model variable_tension" in text and "tension buoy" in text
+    # the table's numbers, to the digits printed: the core's frequencies, and the buoy's
+    # force balance P^L = sqrt((B - W)^2 + H^2)
+    rows = [line.split() for line in text.splitlines()
+            if re.fullmatch(r"\s+\d+(\s+[\d.]+){2}", line)]
+    direct = analyze(SystemParameters(), 1.0, 0.0,
+                     AnalysisSettings(model="variable_tension", mode_count=3))
+    assert [int(row[0]) for row in rows] == [1, 2, 3]
+    assert [float(row[1]) for row in rows] == pytest.approx(direct.in_plane_hz, abs=6e-6)
+    assert [float(row[2]) for row in rows] == pytest.approx(direct.out_of_plane_hz, abs=6e-6)
+    system = SystemParameters()
+    printed = float(re.search(r"tension buoy\s+([\d.]+) N", text).group(1))
+    assert printed == pytest.approx(math.hypot(system.net_buoyancy, system.buoy_drag(1.0)),
+                                    abs=6e-3)
 
 
 def test_modes_limits_of_the_paper():

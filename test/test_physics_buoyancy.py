@@ -15,6 +15,7 @@ import pytest
 from cable_buoy_ros.physics import (AnalysisSettings, InfeasibleSystemError, analyze,
                                     solve_equilibrium, system_from_mapping)
 from conftest import table1
+from fe_reference import EquilibriumReference
 
 WATER = 1025.0
 
@@ -48,7 +49,12 @@ def test_a_buoyant_rope_pulls_harder_at_the_anchor(density):
     assert still.tension_at_anchor == pytest.approx(system.net_buoyancy - wet_weight,
                                                     rel=1e-12)
     analysis = analyze(system, 1.0, 0.0, settings)
-    assert analysis.equilibrium.tension_at_anchor > analysis.equilibrium.tension_at_buoy
+    eq = analysis.equilibrium
+    assert eq.tension_at_anchor > eq.tension_at_buoy
+    # the whole profile is the independent DOP853 integration's (buoy to anchor)
+    reference = EquilibriumReference(system, 1.0)
+    np.testing.assert_allclose(eq.tension, reference.tension(eq.arc_length), rtol=1e-7)
+    np.testing.assert_allclose(eq.angle, reference.angle(eq.arc_length), rtol=0, atol=1e-6)
     assert np.all(np.isfinite(analysis.in_plane_hz)) and analysis.closed_form.valid
 
 

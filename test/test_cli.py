@@ -96,6 +96,59 @@ def test_sweep_writes_each_figure(tmp_path, figure):
     assert [p.name for p in tmp_path.iterdir()] == [path.name]
 
 
+def test_the_figures_plot_what_the_independent_references_give():
+    """The curves of Figures 3-5 (as ``sweep`` draws them) against the test's own FE
+    spectra and DOP853 equilibrium, at points across each panel."""
+    import matplotlib
+    matplotlib.use("Agg")
+    from matplotlib import pyplot
+
+    import fe_reference as fe
+    from cable_buoy_ros.physics import solve_equilibrium
+    from cable_buoy_ros.physics.equilibrium import compare_closed_form
+    from cable_buoy_ros.tools import figures
+    try:
+        lines = figures.figure5(pyplot).axes[0].get_lines()[:6]        # one curve per mode
+        for i in (0, 100, 200, 300, 400):                             # z_1 from 0.01 to 1000
+            plotted = np.array([line.get_ydata()[i] for line in lines])
+            reference = fe.out_of_plane_eta(lines[0].get_xdata()[i], 6) / math.pi
+            assert np.max(np.abs(plotted / reference - 1)) < 1e-9
+        strain = figures.table1_strain()
+        for axis, mass_ratio in zip(figures.figure4(pyplot).axes, figures.FIGURE4_MASS_RATIOS):
+            lines = axis.get_lines()[:8]
+            for i in (40, 200, 360):                                  # lambda/pi 1, 5, 9
+                lambda_over_pi = lines[0].get_xdata()[i]
+                plotted = np.array([line.get_ydata()[i] for line in lines])
+                reference = fe.in_plane_eta((lambda_over_pi * math.pi)**2, mass_ratio,
+                                            strain, 8) / math.pi
+                assert np.max(np.abs(plotted / reference - 1)) < 1e-9
+        tension_axes, angle_axes = figures.figure3(pyplot).axes
+        system = SystemParameters()
+        for speed, closed_tension, numerical_tension, closed_angle, numerical_angle in zip(
+                figures.FIGURE3_SPEEDS, tension_axes.get_lines()[0::2],
+                tension_axes.get_lines()[1::2], angle_axes.get_lines()[0::2],
+                angle_axes.get_lines()[1::2]):
+            reference = fe.EquilibriumReference(system, speed)
+            arc = numerical_tension.get_xdata()
+            np.testing.assert_allclose(numerical_tension.get_ydata(), reference.tension(arc),
+                                       rtol=1e-7)
+            np.testing.assert_allclose(numerical_angle.get_ydata(),
+                                       np.degrees(reference.angle(arc)), rtol=1e-6)
+            # the closed form (eqs 17-20) off by what the package reports (0.002 % at
+            # 0.5 m/s ... 8.8 % in angle at 2 m/s, where it is not valid), within the
+            # paper's stated 0.4 % and 2 % where it is valid
+            arc = closed_tension.get_xdata()
+            tension_off = np.max(np.abs(closed_tension.get_ydata() / reference.tension(arc) - 1))
+            angle_off = np.max(np.abs(np.radians(closed_angle.get_ydata())
+                                      / reference.angle(arc) - 1))
+            reported = compare_closed_form(system, solve_equilibrium(system, speed))
+            assert tension_off == pytest.approx(reported.tension_deviation, rel=1e-2)
+            assert angle_off == pytest.approx(reported.angle_deviation, rel=1e-2)
+            assert reported.valid == (tension_off < 4e-3 and angle_off < 2e-2)
+    finally:
+        pyplot.close("all")
+
+
 def test_errors_are_one_line_exit_2(tmp_path):
     typo = tmp_path / "typo.yaml"
     typo.write_text("mooring_monitor:\n  ros__parameters:\n    buoy:\n      mas: 80.0\n")

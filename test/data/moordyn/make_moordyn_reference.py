@@ -314,7 +314,7 @@ def pole_table(poles: np.ndarray, amplitudes: np.ndarray, dt: float):
 
 
 def undamped_frequencies(records: np.ndarray, dt: float, count: int = 5, min_hz: float = 0.005,
-                         expected=None):
+                         expected=None, decimated_dt: float = DECIMATED_DT):
     """The ``count`` lowest modal frequencies of an undamped record, with diagnostics.
 
     Without ``expected``: the ``count`` lowest poles whose amplitude exceeds 0.5 % of the largest.
@@ -322,12 +322,13 @@ def undamped_frequencies(records: np.ndarray, dt: float, count: int = 5, min_hz:
     :func:`linearized_frequencies`): for each, the ESPRIT pole nearest to it among the poles
     above 0.1 % of the largest amplitude.  This identification rejects the aliases of the
     cable's axial modes (25-800 Hz, weakly excited, aliased by any practical sampling rate
-    into the band: e.g. 100.09 Hz -> 0.094 Hz at 100 Hz sampling).
+    into the band: e.g. 100.09 Hz -> 0.094 Hz at 100 Hz sampling).  ``decimated_dt`` is the
+    analysis interval after the anti-alias low-pass.
     """
-    decimated = lowpass_decimate(records, dt, DECIMATED_DT)
-    poles, amplitudes, sv = esprit(decimated, DECIMATED_DT)
-    table = pole_table(poles, amplitudes, DECIMATED_DT)
-    largest = max(item["amplitude"] for item in table if item["hz"] < 0.44 / DECIMATED_DT)
+    decimated = lowpass_decimate(records, dt, decimated_dt)
+    poles, amplitudes, sv = esprit(decimated, decimated_dt)
+    table = pole_table(poles, amplitudes, decimated_dt)
+    largest = max(item["amplitude"] for item in table if item["hz"] < 0.44 / decimated_dt)
     if expected is None:
         modes = [item for item in table
                  if item["hz"] > min_hz and item["amplitude"] > 5e-3 * largest]
@@ -587,7 +588,8 @@ def damped_modes(records, undamped_hz, dt=SAMPLE_DT, modes=3):
 
 
 def run_case(speed, mass, segments, dt, workdir, log, decay_time=None, damped=True,
-             settle_time=None, families=("in_plane", "out_of_plane"), given=None):
+             settle_time=None, families=("in_plane", "out_of_plane"), given=None,
+             decimated_dt=DECIMATED_DT):
     system = system_for(mass, given)
     start = time.perf_counter()
     state, positions, info = settled_state(system, speed, segments, dt, workdir, log, settle_time)
@@ -624,10 +626,12 @@ def run_case(speed, mass, segments, dt, workdir, log, decay_time=None, damped=Tr
                              decay_time, UNDAMPED_CD_SCALE, UNDAMPED_U_SCALE, UNDAMPED_AMPLITUDE, seed)
         family_wall[family] = time.perf_counter() - t0
         expected = linear[family]
-        modes, table, _ = undamped_frequencies(records, SAMPLE_DT, expected=expected)
+        modes, table, _ = undamped_frequencies(records, SAMPLE_DT, expected=expected,
+                                               decimated_dt=decimated_dt)
         # the same from the first 60 % of the record: the spread is an accuracy estimate
         part = records[: int(0.6 * len(records))]
-        modes_part, _, _ = undamped_frequencies(part, SAMPLE_DT, expected=expected)
+        modes_part, _, _ = undamped_frequencies(part, SAMPLE_DT, expected=expected,
+                                                decimated_dt=decimated_dt)
         hz = [m["hz"] for m in modes]
         spread = max(abs(a["hz"] / b["hz"] - 1.0) for a, b in zip(modes, modes_part))
         deviation = max(abs(f / g - 1.0) for f, g in zip(hz, expected))
@@ -721,7 +725,6 @@ def merge_segment_study(output: Path, checks_path: Path) -> None:
 
 
 def main(argv=None) -> int:
-    global DECIMATED_DT
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--segments", type=int, default=50)
     parser.add_argument("--dt", type=float, default=None, help="MoorDyn dtM [s]")
@@ -754,7 +757,6 @@ def main(argv=None) -> int:
     if args.merge_linear_check is not None:
         merge_segment_study(args.output, args.merge_linear_check)
         return 0
-    DECIMATED_DT = args.decimated_dt
     given = None
     if args.params is not None or args.cable_density is not None:
         if args.params is not None:
@@ -804,7 +806,7 @@ def main(argv=None) -> int:
         "dt": dt,
         "sample_dt": SAMPLE_DT,
         "time_scheme": "RK4",
-        "decimated_dt": DECIMATED_DT,
+        "decimated_dt": args.decimated_dt,
         "params_file": None if args.params is None else str(args.params),
         "cable_density": density,
         "extraction_self_test_max_rel_error": accuracy,
@@ -817,7 +819,7 @@ def main(argv=None) -> int:
             case, diag = run_case(speed, mass, args.segments, dt, workdir, log,
                                   decay_time=args.decay_time, damped=not args.no_damped,
                                   settle_time=args.settle_time, families=args.families,
-                                  given=given)
+                                  given=given, decimated_dt=args.decimated_dt)
             result["cases"].append(case)
             diagnostics.append({"current_speed": speed, "buoy_mass": mass, **diag})
             result["cases"].sort(key=lambda c: (c["buoy_mass"], c["current_speed"]))

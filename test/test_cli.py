@@ -11,7 +11,10 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pytest
 
-from cable_buoy_ros.physics import AnalysisSettings, SystemParameters, analyze
+import fe_reference as fe
+from cable_buoy_ros.physics import (AnalysisSettings, SystemParameters, analyze,
+                                    solve_equilibrium)
+from cable_buoy_ros.physics.equilibrium import compare_closed_form
 
 CLI = [sys.executable, "-m", "cable_buoy_ros.tools.cli"]
 
@@ -103,9 +106,6 @@ def test_the_figures_plot_what_the_independent_references_give():
     matplotlib.use("Agg")
     from matplotlib import pyplot
 
-    import fe_reference as fe
-    from cable_buoy_ros.physics import solve_equilibrium
-    from cable_buoy_ros.physics.equilibrium import compare_closed_form
     from cable_buoy_ros.tools import figures
     try:
         lines = figures.figure5(pyplot).axes[0].get_lines()[:6]        # one curve per mode
@@ -209,9 +209,9 @@ def test_analyze_json_has_damping_ratios_aligned_with_the_frequencies():
     east, north, up = full["equilibrium"]["buoy_position"]
     inextensible = full["equilibrium"]["buoy_position_inextensible"]
     # the elastic cable is longer by its mean strain P/EA: between the anchor's and the
-    # buoy's (3.3e-4 of 40 m between 3.0e-4 and 3.7e-4; Table 1's EA)
+    # buoy's (3.3e-4 of 40 m between 3.0e-4 and 3.7e-4)
     stretch = math.hypot(east, up) / math.hypot(inextensible[0], inextensible[2]) - 1
-    axial_stiffness = 3.1e6
+    axial_stiffness = SystemParameters().cable.axial_stiffness
     assert full["equilibrium"]["tension_anchor"] / axial_stiffness < stretch \
         < full["equilibrium"]["tension_buoy"] / axial_stiffness
     # the numbers are the core's own (the command adds no physics of its own)

@@ -378,14 +378,19 @@ STRONGLY_BUOYANT = {"R_w -0.20 at 2 m/s": (300.0, 0.05, 0.06, 2.0),
                     "R_w -1.32 at 3 m/s": (900.0, 0.15, TABLE1.buoy.volume, 3.0)}
 
 
+def buoyant_system(density: float, diameter: float, volume: float) -> SystemParameters:
+    """Table 1 with this cable density and diameter [m] and buoy volume [m^3]."""
+    return replace(TABLE1, cable=replace(TABLE1.cable, density=density, diameter=diameter),
+                   buoy=replace(TABLE1.buoy, volume=volume))
+
+
 @pytest.mark.parametrize("case", STRONGLY_BUOYANT)
 def test_full_matches_the_lumped_chain_on_a_strongly_buoyant_cable(case):
     """The lowest 4 modes of both families within 1e-4 of the chain (Richardson 100/200
     segments), where taut and variable_tension put in-plane mode 1 at less than half (a
     seventeenth for taut at R_w -1.32: 0.0069 against 0.115 Hz)."""
     density, diameter, volume, speed = STRONGLY_BUOYANT[case]
-    system = replace(TABLE1, cable=replace(TABLE1.cable, density=density, diameter=diameter),
-                     buoy=replace(TABLE1.buoy, volume=volume))
+    system = buoyant_system(density, diameter, volume)
     analyses = {model: analyze(system, speed, 0.0, AnalysisSettings(model=model, mode_count=4))
                 for model in ("taut", "variable_tension", "full")}
     chain = {n: LumpedChain(system, speed, n) for n in (100, 200)}
@@ -460,8 +465,7 @@ def test_damping_on_a_buoyant_cable_is_the_chains(case):
     the real roots ``-omega (zeta +- sqrt(zeta^2 - 1))`` -- within the projection's error
     (DAMPING_BASIS: 2.8e-3 at the worst here)."""
     density, diameter, volume, speed = BUOYANT_DAMPING[case]
-    system = replace(TABLE1, cable=replace(TABLE1.cable, density=density, diameter=diameter),
-                     buoy=replace(TABLE1.buoy, volume=volume))
+    system = buoyant_system(density, diameter, volume)
     eq = solve_equilibrium(system, speed)
     modes = full_modes(system, eq)
     for family, components in (("in_plane", (0, 2)), ("out_of_plane", (1,))):

@@ -18,21 +18,21 @@ parameter change drops the table and starts a new one.
 
 Topics (relative to the node's namespace; ``~`` = ``<ns>/mooring_monitor``)
 
-===============================  ====================================  ==========================
-topic                            type                                  QoS
-===============================  ====================================  ==========================
-``current`` (sub)                geometry_msgs/TwistStamped            best effort, volatile,
-                                                                       keep last 1
-``buoy_parameters`` (sub)        std_msgs/String (YAML mapping)        reliable, volatile, 10
-``~/in_plane_frequencies``       std_msgs/Float64MultiArray [Hz]       reliable, transient local,
-``~/out_of_plane_frequencies``   std_msgs/Float64MultiArray [Hz]       keep last 1 (latched)
-``~/equilibrium``                std_msgs/Float64MultiArray            "
-``~/cable_shape``                nav_msgs/Path                         "
-``~/markers``                    visualization_msgs/MarkerArray        "
-``~/in_plane_damping_ratios``    std_msgs/Float64MultiArray            "
-``~/out_of_plane_damping_ratios`` std_msgs/Float64MultiArray           "
-``/diagnostics``                 diagnostic_msgs/DiagnosticArray       "
-===============================  ====================================  ==========================
+===================================  =================================  ==========================
+topic                                type                               QoS
+===================================  =================================  ==========================
+``current`` (sub)                    geometry_msgs/TwistStamped         best effort, volatile,
+                                                                        keep last 1
+``buoy_parameters`` (sub)            std_msgs/String (YAML mapping)     reliable, volatile, 10
+``~/in_plane_frequencies``           std_msgs/Float64MultiArray [Hz]    reliable, transient local,
+``~/out_of_plane_frequencies``       std_msgs/Float64MultiArray [Hz]    keep last 1 (latched)
+``~/equilibrium``                    std_msgs/Float64MultiArray         "
+``~/cable_shape``                    nav_msgs/Path                      "
+``~/markers``                        visualization_msgs/MarkerArray     "
+``~/in_plane_damping_ratios``        std_msgs/Float64MultiArray         "
+``~/out_of_plane_damping_ratios``    std_msgs/Float64MultiArray         "
+``/diagnostics``                     diagnostic_msgs/DiagnosticArray    "
+===================================  =================================  ==========================
 
 Coalescing and responsiveness: the ``current`` subscription keeps only the
 newest sample in the middleware (keep last 1).  Its callback answers the

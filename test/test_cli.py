@@ -149,6 +149,47 @@ def test_the_figures_plot_what_the_independent_references_give():
         pyplot.close("all")
 
 
+def test_figure9_and_the_moordyn_figure_plot_what_the_references_give():
+    """Figure 9's curves against the FE spectrum at lambda^2 and strain from the DOP853
+    equilibrium; the MoorDyn figure's dots are the kept MoorDyn frequencies, the full
+    model's curves pass within 0.1 % of every one of them, and the taut model's miss each
+    by 2 % or more (up to 25 % at 2 m/s: what the figure is there to show)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    from matplotlib import pyplot
+
+    from cable_buoy_ros.tools import figures
+    system = SystemParameters()
+    try:
+        axes = figures.figure9(pyplot).axes
+        speeds = axes[0].get_lines()[0].get_xdata()
+        for i in (0, 50, 100, 150, 200):                              # 0, 1, 2, 3, 4 m/s
+            p, c, _, strain = fe.EquilibriumReference(system, speeds[i]).coefficients()
+            for axis, mass_ratio in zip(axes, figures.FIGURE9_MASS_RATIOS):
+                plotted = np.array([line.get_ydata()[i] for line in axis.get_lines()[:6]])
+                reference = fe.in_plane_eta(float(c(1.0))**2, mass_ratio, strain, 6) / math.pi
+                assert np.max(np.abs(plotted / reference - 1)) < 1e-7, (speeds[i], mass_ratio)
+        cases = json.loads(figures.MOORDYN_REFERENCE.read_text())["cases"]
+        axes = figures.figure_moordyn(pyplot).axes
+        masses = sorted({case["buoy_mass"] for case in cases})
+        taut_misses = []
+        for index, axis in enumerate(axes):
+            mass, family = masses[index // 2], ("in_plane_hz", "out_of_plane_hz")[index % 2]
+            lines = axis.get_lines()                 # 3 modes per model, then the dots
+            taut, full, dots = lines[0:3], lines[6:9], lines[9]
+            expected = [(case["current_speed"], hz) for case in cases
+                        if case["buoy_mass"] == mass for hz in case[family][:3]]
+            assert list(zip(dots.get_xdata(), dots.get_ydata())) == expected
+            for k, (speed, hz) in enumerate(expected):
+                at = int(np.argmin(np.abs(full[0].get_xdata() - speed)))
+                assert full[0].get_xdata()[at] == pytest.approx(speed, abs=1e-12)
+                assert abs(full[k % 3].get_ydata()[at] / hz - 1) < 1e-3, (mass, family, speed)
+                taut_misses.append(abs(taut[k % 3].get_ydata()[at] / hz - 1))
+        assert min(taut_misses) > 0.02 and 0.24 < max(taut_misses) < 0.26
+    finally:
+        pyplot.close("all")
+
+
 def test_errors_are_one_line_exit_2(tmp_path):
     typo = tmp_path / "typo.yaml"
     typo.write_text("mooring_monitor:\n  ros__parameters:\n    buoy:\n      mas: 80.0\n")

@@ -449,6 +449,56 @@ def test_damping_matches_the_lumped_chain(speed):
     assert np.all(modes.out_of_plane_damping_ratio > 0)
 
 
+def chain_discriminant(speed: float, segments: int, mode: int) -> float:
+    """``((s_1 - s_2) / 2)^2`` of the chain's two in-plane damped roots nearest ``-omega``
+    of its undamped in-plane ``mode``: ``-Im^2`` while they are a complex pair, positive
+    once they are two real roots, smooth through zero where they coalesce (the mode turns
+    overdamped).  Dense eigenvalues: ARPACK does not converge at the double root."""
+    mass, stiffness, damping = LumpedChain(TABLE1, speed, segments).matrices((0, 2))
+    mass = mass.toarray()
+    a, b = np.linalg.solve(mass, stiffness), np.linalg.solve(mass, damping)
+    omega = math.sqrt(np.sort(np.linalg.eigvals(a).real)[mode - 1])
+    size = len(a)
+    roots = np.linalg.eigvals(np.block([[np.zeros((size, size)), np.eye(size)], [-a, -b]]))
+    pair = roots[np.argsort(np.abs(roots + omega))[:2]]
+    return float((0.25 * (pair[0] - pair[1])**2).real)
+
+
+# (in-plane mode, a speed bracket where it turns overdamped) on Table 1
+CRITICAL_BRACKETS = ((2, 0.28, 0.29), (1, 0.29, 0.30), (4, 0.92, 0.93))
+
+
+def test_critical_damping_speeds_are_the_chains_coalescences():
+    """Where a mode of the full model turns overdamped is where the lumped chain's pair of
+    damped roots coalesces on the real axis (Richardson 50/100 segments, which agrees with
+    100/200 to 1e-7 here): the full model's damping ratio of that mode crosses 1 within
+    1e-5 of it, and the fast path splits its pieces there (its bisection on the direct
+    computation; test_physics_speed_table).  The independent origin of the critical speeds
+    that test uses.  (Its third split, in-plane mode 2 at 0.8305 m/s, is where the full
+    model's matching exchanges that overdamped mode's two real roots: a choice of the
+    matching with no counterpart in the chain's roots.)"""
+    from scipy.optimize import brentq
+
+    from cable_buoy_ros.physics.speed_table import _Piece, SpeedTable
+
+    settings = AnalysisSettings(model="full")
+    table = SpeedTable(TABLE1, settings)
+    table.build([0.29, 0.92])
+    splits = sorted({piece.origin for index in {table.base_index(0.29), table.base_index(0.92)}
+                     for piece in table._built[index]
+                     if isinstance(piece, _Piece) and piece.origin})
+    for mode, low, high in CRITICAL_BRACKETS:
+        coalescence = richardson(*(brentq(chain_discriminant, low, high, args=(n, mode),
+                                          xtol=1e-8) for n in (50, 100)))
+        ratios = [analyze(TABLE1, coalescence * (1 + step), 0.0, settings)
+                  .in_plane_damping_ratio[mode - 1] for step in (-1e-5, 1e-5)]
+        assert ratios[0] < 1.0 <= ratios[1], (mode, coalescence, ratios)
+        split = min(splits, key=lambda origin: abs(origin - coalescence))
+        record("critical speed, fast path's split vs chain's coalescence",
+               abs(split / coalescence - 1))
+        assert abs(split / coalescence - 1) < 1e-5, (mode, split, coalescence)
+
+
 BUOYANT_DAMPING = {"MoorDyn's buoyant cable (R_w -123) at 2 m/s": (900.0, TABLE1.cable.diameter,
                                                                    TABLE1.buoy.volume, 2.0),
                    **STRONGLY_BUOYANT}

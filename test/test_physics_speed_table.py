@@ -168,7 +168,8 @@ def test_fast_path_through_critical_damping():
     settings = AnalysisSettings(model="full")
     table = SpeedTable(TABLE1, settings)
     # Table 1: two modes become overdamped at 0.2848 and 0.2934 m/s; in-plane mode 2's
-    # real roots exchange at 0.8305 m/s, and mode 4 becomes overdamped at 0.9232 m/s
+    # real roots exchange at 0.8305 m/s, and mode 4 becomes overdamped at 0.9232 m/s (the
+    # lumped chain's coalescences within 5e-6: test_physics_full)
     indices = [table.base_index(0.29), table.base_index(0.85)]
     table.build([0.29, 0.85])
     pieces = [piece for index in indices for piece in table._built[index]]

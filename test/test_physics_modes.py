@@ -85,11 +85,18 @@ def test_in_plane_roots_match_fe_on_grid(lam_over_pi, z1, eps):
     _compare(code, fe.in_plane_eta(lam2, z1, eps, COUNT), f"in plane, grid eps={eps:g}")
 
 
-def test_grid_contains_axial_resonances_among_the_modes():
-    """The grid is meant to cross eta_axial = 1/sqrt(eps z1) inside the first 20 modes."""
+def test_grid_axial_resonances_are_roots_where_the_families_decouple(out_of_plane_reference):
+    """Where the grid of the test above puts the buoy's axial resonance eta_axial =
+    1/sqrt(eps z1) among the first 20 modes (at least six of its (z1, eps): the grid is
+    meant to cross it), at lambda = 0 eq (30) factorises into eta_axial and the
+    out-of-plane roots of eq (32): the in-plane spectrum is exactly their union."""
     inside = [(z1, eps) for z1 in MASS_RATIOS for eps in (TABLE1_EPS, LARGE_EPS)
               if 1.0 / math.sqrt(eps * z1) < COUNT * math.pi]
     assert len(inside) >= 6
+    for z1, eps in inside:
+        expected = np.sort(np.append(out_of_plane_reference[z1], 1.0 / math.sqrt(eps * z1)))
+        _compare(modes.in_plane_eigenvalues(0.0, z1, eps, count=COUNT), expected[:COUNT],
+                 f"in plane at lambda = 0, grid eps={eps:g}")
 
 
 @pytest.mark.parametrize("z1", (100.0, 1000.0))

@@ -47,6 +47,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from cable_buoy_ros.bags.bag_io import BagReader  # noqa: E402
+from cable_buoy_ros.bags import replay  # noqa: E402
 from cable_buoy_ros.bags.replay import (CURRENT_TYPE, config_from_params_file,  # noqa: E402
                                         replay_bag)
 from cable_buoy_ros.bags.sample_bag import write_sample_bag  # noqa: E402
@@ -155,17 +156,17 @@ class ColumnarParts:
         return matrices
 
     def csv_rows(self, east, north, now):
-        """The rows as the replay formats them (the analysis cells: placeholders)."""
+        """The rows in the replay's own format (``replay._ROW``, ``replay._utc_text``), the
+        analysis cells formatted as its CSV formats them (placeholder numbers)."""
         count = self.monitor.settings.mode_count
-        row = ("%.9f,%s,%s,%s,%.10g,%.10g,%.10g,%.10g,%.9f,"
-               + ",".join(["%.10g"] * (4 + 2 * count)) + ",%s,%s,%s,%d\r\n")
-        cells = np.random.default_rng(0).random((len(east), 4 + 2 * count)).tolist()
+        analysis_cells = "%.9f," + ",".join(["%.10g"] * (4 + 2 * count))
+        numbers = np.random.default_rng(0).random((len(east), 4 + 2 * count)).tolist()
         text = io.StringIO()
         write = text.write
-        for t, e, n, numbers in zip(now.tolist(), east.tolist(), north.tolist(), cells):
-            write(row % (t / 1e9, "2024-06-01T00:00:00.000Z", "current", "analysed", e, n,
-                         math.hypot(e, n), math.degrees(math.atan2(n, e)), t / 1e9, *numbers,
-                         "clear", "", "", 0))
+        for t, e, n, cells in zip(now.tolist(), east.tolist(), north.tolist(), numbers):
+            write(replay._ROW % (t / 1e9, replay._utc_text(t), "current", "analysed", e, n,
+                                 math.hypot(e, n), math.degrees(math.atan2(n, e)),
+                                 analysis_cells % (t / 1e9, *cells), "clear", "", "", 0))
         return text
 
 

@@ -164,7 +164,7 @@ def test_figure9_and_the_moordyn_figure_plot_what_the_references_give():
         axes = figures.figure9(pyplot).axes
         speeds = axes[0].get_lines()[0].get_xdata()
         for i in (0, 50, 100, 150, 200):                              # 0, 1, 2, 3, 4 m/s
-            p, c, _, strain = fe.EquilibriumReference(system, speeds[i]).coefficients()
+            _, c, _, strain = fe.EquilibriumReference(system, speeds[i]).coefficients()
             for axis, mass_ratio in zip(axes, figures.FIGURE9_MASS_RATIOS):
                 plotted = np.array([line.get_ydata()[i] for line in axis.get_lines()[:6]])
                 reference = fe.in_plane_eta(float(c(1.0))**2, mass_ratio, strain, 6) / math.pi

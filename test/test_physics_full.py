@@ -471,12 +471,13 @@ CRITICAL_BRACKETS = ((2, 0.28, 0.29), (1, 0.29, 0.30), (4, 0.92, 0.93))
 def test_critical_damping_speeds_are_the_chains_coalescences():
     """Where a mode of the full model turns overdamped is where the lumped chain's pair of
     damped roots coalesces on the real axis (Richardson 50/100 segments, which agrees with
-    100/200 to 1e-7 here): the full model's damping ratio of that mode crosses 1 within
+    100/200 to 1e-6 here): the full model's damping ratio of that mode crosses 1 within
     1e-5 of it, and the fast path splits its pieces there (its bisection on the direct
     computation; test_physics_speed_table).  The independent origin of the critical speeds
-    that test uses.  (Its third split, in-plane mode 2 at 0.8305 m/s, is where the full
-    model's matching exchanges that overdamped mode's two real roots: a choice of the
-    matching with no counterpart in the chain's roots.)"""
+    that test uses.  (The other sliver it leaves to the direct computation there, in-plane
+    mode 2 at 0.8305 m/s, is where the full model's matching exchanges that overdamped
+    mode's two real roots: a choice of the matching with no counterpart in the chain's
+    roots.)"""
     from scipy.optimize import brentq
 
     from cable_buoy_ros.physics.speed_table import _Piece, SpeedTable

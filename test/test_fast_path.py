@@ -147,16 +147,22 @@ def test_a_kept_table_is_loaded_instead_of_built(tmp_path, monkeypatch):
             assert a.shedding == b.shedding
 
 
-def test_a_table_store_that_cannot_be_made_leaves_the_fast_path_working(tmp_path):
+@pytest.mark.parametrize("store, reason", [
+    ("{tmp}/file/tables", "Not a directory"),
+    # Path.expanduser raises RuntimeError here, which once ended the preparing thread
+    ("~no_such_user_of_cable_buoy/tables", "Could not determine home directory"),
+], ids=["under-a-file", "unknown-user"])
+def test_a_table_store_that_cannot_be_made_leaves_the_fast_path_working(tmp_path, store,
+                                                                         reason):
     (tmp_path / "file").write_text("")
     analyzer = FastPathAnalyzer()
-    analyzer.table_store = str(tmp_path / "file" / "tables")
+    analyzer.table_store = store.format(tmp=tmp_path)
     analyzer(TABLE1, 0.6, 0.2, TAUT)
     while analyzer.prepare_step():
         pass
     assert analyzer.from_table(TABLE1, 0.6, 0.2, TAUT) is not None
     kept = dict(analyzer.status_values())["fast path tables kept in"]
-    assert kept.startswith("no: cannot create the directory"), kept
+    assert kept.startswith("no: cannot create the directory") and reason in kept, kept
 
 
 def test_cancel_stops_the_preparation_between_two_direct_computations():

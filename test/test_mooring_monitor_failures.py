@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from geometry_msgs.msg import TwistStamped
 
 from cable_buoy_ros.monitor.monitor import DEFAULT_VIV_CLEAR_AFTER, DEFAULT_VIV_MARGIN
 from cable_buoy_ros.physics import InfeasibleSystemError, analyze, track_modes
@@ -48,6 +49,17 @@ def test_invalid_currents_are_rejected_and_outputs_kept(ros, monitor_io, launch_
         status = monitor_io.wait_analysis_status(stamp * S)
         assert level_of(status) < ERROR and values_of(status)["last current error"] == "none"
         outputs = {"equilibrium": monitor_io.inbox["equilibrium"].latest}
+    # legal fields (nanosec is a uint32) one nanosecond past the last builtin Time: its
+    # outputs could not carry it, and encoding them once killed the node
+    msg = TwistStamped()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = 2**31 - 1, S
+    msg.twist.linear.x = 0.7
+    monitor_io.current_pub.publish(msg)
+    status = monitor_io.wait_status(
+        lambda s: values_of(s)["currents rejected"] == str(len(cases) + 1), 10,
+        "the status after the current stamped past builtin Time")
+    assert level_of(status) == ERROR and "builtin_interfaces/Time" in status.message
+    assert list(monitor_io.late_join("equilibrium").data) == list(outputs["equilibrium"].data)
 
 
 def test_infeasible_system_is_an_error_with_last_good_outputs_kept(ros, monitor_io, launch_node):

@@ -11,6 +11,8 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from rclpy.serialization import deserialize_message
+from std_msgs.msg import Float64MultiArray
 
 from monitor_steps import update_current, update_parameters, update_parameters_message
 
@@ -522,11 +524,69 @@ def test_viv_warning_with_physics():
     ("1: 2.0", "not a string"),
     ("x: " + "9" * MAX_YAML_BYTES, "exceeds the limit"),
     ("!!python/object:os.system {}", "malformed YAML"),
+    # each once escaped as an exception other than ParameterError and killed the node
+    ("buoy.mass: !!float abc", "a value cannot be read"),
+    ("modes.count: !!int x", "a value cannot be read"),
+    ("buoy.mass: " + "9" * 5000, "a value cannot be read"),     # past Python's int digits
+    ("buoy.mass: " + "[" * 3000 + "]" * 3000, "nested too deeply"),
+    # refused as rcl refuses them: nine levels of nine (317 bytes) once took 36 GiB to
+    # describe; five here, so that a loader taking aliases again fails on the reason
+    ("a: &x 1.0\nbuoy.mass: *x", "aliases"),
+    ("l0: &l0 [x, x, x, x, x, x, x, x, x]\n" + "".join(
+        f"l{k}: &l{k} [{', '.join([f'*l{k - 1}'] * 9)}]\n" for k in range(1, 5))
+     + "buoy.mass: *l4", "aliases"),
 ])
 def test_parameters_yaml_is_checked(text, reason):
     with pytest.raises(ParameterError, match=reason):
         parameters_from_yaml(text)
     assert not update_parameters_message(Monitor(), text).accepted
+
+
+@pytest.mark.parametrize("text, reason", [
+    ("stale_timeout: 5.0", "stale_timeout is a node option: set as ROS parameters"),
+    ("buoy.mass: 60.0\nmooring_id: m2\ncurrent.deadband: 0.01",
+     "mooring_id, current.deadband are node options"),
+    ("buoy.mass: " + "9" * 400, "buoy.mass = an integer of about 400 digits is out of range"),
+    ("modes.count: " + "9" * 400, "modes.count = an integer of about 400 digits is out of range"),
+])
+def test_parameters_message_rejection_names_what_is_wrong(text, reason):
+    """Node options are no model inputs (once "unknown ... (did you mean stale_timeout?)");
+    an integer beyond every float is out of range (once an OverflowError)."""
+    monitor = Monitor()
+    good = update_current(monitor, 0.5, 0.0, 1 * S)
+    result = update_parameters_message(monitor, text, 2 * S)
+    assert not result.accepted and reason in result.error, result.error
+    assert monitor.analysis is good.analysis and monitor.system == SystemParameters()
+    assert monitor.status(2 * S).level == Level.ERROR
+
+
+def test_a_current_stamped_past_builtin_time_is_rejected():
+    """sec 2147483647 with nanosec 1e9 are legal fields (nanosec is a uint32) but one
+    nanosecond past the last stamp builtin_interfaces/Time holds: the outputs could not
+    carry it (an encoding error once killed the node), so the current is rejected."""
+    monitor = Monitor()
+    good = update_current(monitor, 0.5, 0.0, 1 * S, received_ns=1 * S)
+    for stamp_ns in (2**31 * S, -2**31 * S - 1):
+        update = update_current(monitor, 0.6, 0.0, stamp_ns, received_ns=2 * S)
+        assert update.outcome == "rejected" and "builtin_interfaces/Time" in update.error
+        assert monitor.analysis is good.analysis and monitor.current == (0.5, 0.0)
+    last = 2**31 * S - 1
+    step = monitor.settle(monitor.on_current(0.6, 0.0, last, 3 * S), 3 * S)
+    assert step.update.ok
+    [outputs, _] = cdr.encode(step.publications)           # the analysis, the diagnostics
+    equilibrium = deserialize_message(dict(outputs)["equilibrium"], Float64MultiArray)
+    assert cdr.equilibrium_stamp_ns(cdr.equilibrium_from_message(equilibrium)) == last
+
+
+def test_a_clock_change_restarts_the_age_of_the_last_current():
+    """use_sim_time switched at run time, or a /clock going back: the age on the new clock
+    counts from the change (it was negative: never STALE)."""
+    monitor = Monitor(options={"stale_timeout": 10.0})
+    update_current(monitor, 0.5, 0.0, 1 * S, received_ns=1_000 * S)
+    monitor.on_clock_change(5 * S)
+    assert monitor.level(14 * S) != Level.STALE
+    assert monitor.level(16 * S) == Level.STALE
+    assert "no current for 11.0 s" in monitor.status(16 * S).message
 
 
 def test_parameters_yaml_reads_floats_like_rcl():

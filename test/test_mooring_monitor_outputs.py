@@ -230,6 +230,39 @@ def test_use_sim_time(ros, monitor_io, launch_node):
     assert level_of(status) == 3 and "no current for" in status.message
 
 
+def test_use_sim_time_switched_on_at_run_time(ros, monitor_io, launch_node):
+    """``ros2 param set use_sim_time true`` on a running node: the last current's age
+    counts on the sim clock from the switch (it was the sim time minus a wall-clock
+    reception, -1.8e9 s: never STALE)."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rosgraph_msgs.msg import Clock
+
+    launch_node(params={"stale_timeout": 5.0, "fast_path": False})
+    monitor_io.send_current(0.5, 0.0, 1 * S)
+    monitor_io.wait_outputs(1 * S)
+    [result] = ros.set_parameters({"use_sim_time": True})
+    assert result.successful
+    clock_pub = ros.publisher(Clock, "/clock", QoSProfile(
+        depth=1, reliability=ReliabilityPolicy.RELIABLE))
+    ros.wait_for_subscribers(clock_pub)
+
+    sim = [100 * S]
+
+    def stale_on_the_sim_clock():
+        sim[0] += S // 10
+        clock = Clock()
+        clock.clock.sec, clock.clock.nanosec = divmod(sim[0], S)
+        clock_pub.publish(clock)
+        ros.spin_for(0.05)
+        statuses = monitor_io.statuses()
+        return statuses and level_of(statuses[-1]) == 3 and statuses[-1]
+
+    status = ros.spin_until(stale_on_the_sim_clock, 15, "STALE on the sim clock")
+    age = float(values_of(status)["current age [s]"])
+    assert 5.0 < age <= sim[0] / S, age
+    assert f"no current for {age:.1f} s" in status.message
+
+
 def test_a_restarted_node_answers_from_the_table_it_kept(monitor_io, launch_node, tmp_path):
     """``table_store``: the pieces a node built are kept on disk; the same node restarted
     loads them instead of building them (preparation takes no piece) and answers from

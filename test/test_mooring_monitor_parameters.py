@@ -93,7 +93,9 @@ def test_parameter_descriptors_carry_units_and_ranges(ros, launch_node):
 
 
 def test_parameter_service_rejections_change_nothing(ros, monitor_io, launch_node):
-    outputs = start(monitor_io, launch_node)
+    node = launch_node(params={"fast_path": False})
+    monitor_io.send_current(0.4, 0.1, 10 * S)
+    outputs = monitor_io.wait_outputs(10 * S)
     n = monitor_io.count()
     cases = [
         ({"cable.length": -1.0}, "range"),                 # descriptor range
@@ -114,6 +116,15 @@ def test_parameter_service_rejections_change_nothing(ros, monitor_io, launch_nod
     # all or nothing: a good value next to a bad one is not applied either
     result = ros.set_parameters({"buoy.mass": 60.0, "cable.length": 0.0}, atomically=True)
     assert not result.successful and "cable.length" in result.reason
+    # each rejection is logged once with the spec's reason, also those rclpy's descriptor
+    # check makes before the node's own (once not logged at all); not the undeclared name
+    logged = ros.spin_until(lambda: node.output().count("parameter set rejected") >= 10 and
+                            node.output(), 10, "the rejections logged")
+    assert logged.count("parameter set rejected") == 10, logged
+    for reason in ("cable.length = -1.0 is out of range", "cable.axial_stiffness = 0.0",
+                   "modes.count = 0 is out of range", "gravity = nan is not finite",
+                   "cable.length = 0.0 is out of range"):
+        assert reason in logged, reason
 
     current = ros.get_parameters(["cable.length", "gravity", "buoy.mass", "buoy.volume",
                                   "modes.model", "modes.count", "stale_timeout"])
@@ -180,6 +191,34 @@ def test_buoy_parameters_yaml_rejected(ros, monitor_io, launch_node, text, reaso
     monitor_io.send_parameters("buoy.mass: 50.0")
     status = monitor_io.wait_status(lambda s: level_of(s) < ERROR, 10, "ERROR cleared")
     assert values_of(status)["last parameter error"] == "none"
+
+
+def test_hostile_buoy_parameters_leave_the_node_running(ros, monitor_io, launch_node):
+    """Messages of a few bytes to a few kB that once killed the node (an exception other
+    than ParameterError escaping the callback) or blocked it for seconds and 4 GiB (the
+    rejection describing nested aliases): each is rejected with its reason, the last
+    good outputs and parameters stay, and the node exits cleanly (launch_node checks)."""
+    outputs = start(monitor_io, launch_node)
+    n = monitor_io.count()
+    nested_aliases = "l0: &l0 [x, x, x, x, x, x, x, x, x]\n" + "".join(
+        f"l{k}: &l{k} [{', '.join([f'*l{k - 1}'] * 9)}]\n" for k in range(1, 5)) + \
+        "buoy.mass: *l4"       # five levels: a loader taking aliases fails on the reason
+    for rejected, (text, reason) in enumerate([
+            ("{buoy.mass: !!float abc}", "a value cannot be read"),
+            ("{buoy.mass: " + "9" * 400 + "}", "an integer of about 400 digits"),
+            ("{buoy.mass: " + "9" * 5000 + "}", "a value cannot be read"),
+            ("{buoy.mass: " + "[" * 1500 + "]" * 1500 + "}", "nested too deeply"),
+            (nested_aliases, "aliases"),
+            ("{stale_timeout: 5.0}", "stale_timeout is a node option")], start=1):
+        monitor_io.send_parameters(text)
+        status = monitor_io.wait_status(
+            lambda s: values_of(s)["parameters rejected"] == str(rejected), 10,
+            f"the rejection of {text[:30]!r}")
+        assert level_of(status) == ERROR and reason in status.message, status.message
+    assert monitor_io.count() == n
+    for name in ("in_plane", "out_of_plane", "equilibrium"):
+        assert list(monitor_io.late_join(name).data) == list(outputs[name].data), name
+    assert parameter_value(ros.get_parameters(["buoy.mass"])["buoy.mass"]) == 50.0
 
 
 # -------------------------------------------------------------- start-up

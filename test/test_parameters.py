@@ -65,6 +65,18 @@ def test_unknown_and_out_of_range_names_are_rejected():
         settings_from_mapping({"modes.count": 2.5})
 
 
+@pytest.mark.parametrize("value", [10**400, -10**400, 10**5000], ids=["1e400", "-1e400", "1e5000"])
+def test_integers_beyond_every_float_are_out_of_range(value):
+    """float() overflows on them (an OverflowError once escaped), and one of 5000 digits
+    has no repr (Python refuses the conversion): the message gives its size."""
+    for name in ("cable.length", "modes.count"):
+        with pytest.raises(ParameterError, match=rf"{name} = an integer of about \d+ digits "
+                                                 "is out of range"):
+            PARAMETER_SPECS[name].validate(value)
+    with pytest.raises(ParameterError, match="buoy.mass"):
+        BuoyParameters(mass=value)
+
+
 def test_mapping_round_trip_and_specs_cover_every_field():
     system = system_from_mapping({"buoy.mass": 70.0, "gravity": 9.8})
     settings = AnalysisSettings(mode_count=3, model="variable_tension")

@@ -253,6 +253,23 @@ def test_yaml_unclosed_flow_sequence(write):
     assert "YAML syntax error at line" in _error(path)
 
 
+@pytest.mark.parametrize("value, reason", [
+    ("!!float abc", "a value cannot be read"),
+    ("9" * 5000, "a value cannot be read"),
+    ("[" * 3000 + "]" * 3000, "nested too deeply"),
+])
+def test_unreadable_values_are_a_one_line_error(write, value, reason):
+    message = _error(write(f"mooring_monitor:\n  ros__parameters:\n    buoy.mass: {value}\n"))
+    assert "YAML syntax error" in message and reason in message and "\n" not in message
+
+
+def test_aliases_are_refused_as_rcl_refuses_them(write):
+    """rcl: "Will not support aliasing"; nested aliases also expand exponentially."""
+    path = write("defaults: &d {cable.length: 40.0}\n"
+                 "mooring_monitor:\n  ros__parameters: *d\n")
+    assert "YAML syntax error at line 3" in _error(path) and "aliases" in _error(path)
+
+
 @pytest.mark.parametrize("text, kind", [("", "empty"), ("# only a comment\n", "empty"),
                                         ("- a\n- b\n", "list"), ("42\n", "int"),
                                         ("just text\n", "str")])

@@ -162,6 +162,17 @@ TASK_NAME = "cable-buoy analysis"
 
 _NS = 1_000_000_000
 
+STAMP_RANGE_NS = (-2**31 * _NS, 2**31 * _NS - 1)
+"""The stamps builtin_interfaces/Time holds (int32 seconds, nanoseconds below 1e9 once
+carried over): a current stamped outside them is rejected, its outputs could not carry
+its stamp (sec 2147483647 with nanosec 1e9 or more is one)."""
+
+
+def _check_stamp(stamp_ns: int) -> None:
+    if not STAMP_RANGE_NS[0] <= stamp_ns <= STAMP_RANGE_NS[1]:
+        raise ParameterError(f"stamp {stamp_ns // _NS} s + {stamp_ns % _NS} ns is outside "
+                             "the int32 seconds of builtin_interfaces/Time")
+
 
 OPTION_SPECS: dict[str, ParameterSpec] = {
     spec.name: spec
@@ -697,6 +708,7 @@ class Monitor:
         stamp_ns = int(stamp_ns) or int(now_ns)
         try:
             check_current(east, north)
+            _check_stamp(stamp_ns)
         except ParameterError as exc:
             self._current_error = f"current rejected: {exc}"
             self.counts["currents_rejected"] += 1
@@ -765,6 +777,14 @@ class Monitor:
 
     def on_tick(self, now_ns: int) -> Step:
         """The periodic diagnostics (the node's timer, the replay's record clock)."""
+        return Step(publications=(self._diagnostics(now_ns),))
+
+    def on_clock_change(self, now_ns: int) -> Step:
+        """The node clock changed source (``use_sim_time`` switched) or went back (a
+        record played again): a reception time on the old clock says nothing on the new
+        one, so the last current's age counts from ``now_ns``; the status is published."""
+        if self._received_ns is not None:
+            self._received_ns = int(now_ns)
         return Step(publications=(self._diagnostics(now_ns),))
 
     def compute(self, request: AnalysisRequest):
@@ -862,6 +882,11 @@ class Monitor:
         for key in mapping:
             if not isinstance(key, str):
                 raise ParameterError(f"parameter name {key!r} is not a string")
+        options = [key for key in mapping if key in OPTION_SPECS]
+        if options:
+            kind = "is a node option" if len(options) == 1 else "are node options"
+            raise ParameterError(f"{', '.join(options)} {kind}: set as ROS parameters, not "
+                                 "by a buoy_parameters message")
         unknown = [key for key in mapping if key not in physics.PARAMETER_SPECS]
         if unknown:
             raise unknown_parameter_error(unknown)

@@ -47,7 +47,17 @@ class _Loader(yaml.SafeLoader):
     PyYAML follows YAML 1.1: ``1e5`` and ``3.1e6`` (no dot or unsigned exponent)
     would be strings, ``1_000`` and ``1:20`` integers.  rcl reads the first two as
     doubles and the last two as strings, and so does this loader.
+
+    It refuses aliases (``*name``), as rcl's parser does ("Will not support aliasing"):
+    a few hundred bytes of nested aliases expand to more than any memory holds.
     """
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.AliasEvent):
+            raise yaml.composer.ComposerError(
+                None, None, "aliases (*name) are not supported, as in rcl",
+                self.peek_event().start_mark)
+        return super().compose_node(parent, index)
 
 
 _IMPLICIT_NUMBERS = ("tag:yaml.org,2002:int", "tag:yaml.org,2002:float")
@@ -69,6 +79,21 @@ _Loader.add_implicit_resolver(
                   |\.(?:nan|NaN|NAN))$""", re.X),
     list("-+0123456789."),
 )
+
+
+def _load_yaml(text: str):
+    """The document of ``text`` read by :class:`_Loader`; any refusal is a YAMLError.
+
+    Besides its syntax errors, a loader raises ValueError where an explicit tag's value
+    cannot be read (``!!float abc``) or an integer has more digits than Python converts,
+    and RecursionError for nesting deeper than the interpreter's stack.
+    """
+    try:
+        return yaml.load(text, Loader=_Loader)  # noqa: S506 - SafeLoader subclass
+    except RecursionError:
+        raise yaml.YAMLError("nested too deeply") from None
+    except (ValueError, TypeError, OverflowError) as exc:
+        raise yaml.YAMLError(f"a value cannot be read: {exc}") from None
 
 
 def _one_line(text: str, limit: int = 200) -> str:
@@ -96,7 +121,7 @@ def parameters_from_yaml(text: str, max_bytes: int = MAX_YAML_BYTES) -> dict[str
         raise ParameterError(f"parameters message of {size} bytes exceeds the limit of "
                              f"{max_bytes} bytes")
     try:
-        data = yaml.load(text, Loader=_Loader)  # noqa: S506 - SafeLoader subclass
+        data = _load_yaml(text)
     except yaml.YAMLError as exc:
         raise ParameterError(f"malformed YAML: {_one_line(exc)}") from None
     if not isinstance(data, dict):
@@ -198,7 +223,7 @@ def load_params_file(path: str | os.PathLike, node_name: str = "mooring_monitor"
         reason = getattr(exc, "strerror", None) or _one_line(exc)
         raise ParamsFileError(f"{path}: cannot read params file: {reason}") from None
     try:
-        tree = yaml.load(text, Loader=_Loader)  # noqa: S506 - SafeLoader subclass
+        tree = _load_yaml(text)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""

@@ -75,9 +75,15 @@ def store_for(directory: str) -> "TableStore | None":
     Raises
     ------
     OSError
-        If the directory cannot be created.
+        If the directory cannot be created, or ``~user`` names no user.
     """
-    return TableStore(Path(directory).expanduser()) if directory else None
+    if not directory:
+        return None
+    try:
+        path = Path(directory).expanduser()
+    except RuntimeError as exc:      # "Could not determine home directory"
+        raise OSError(f"{directory}: {exc}") from None
+    return TableStore(path)
 
 
 class TableStore:

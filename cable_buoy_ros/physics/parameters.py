@@ -91,39 +91,53 @@ class ParameterSpec:
         if self.kind == "choice":
             if not isinstance(value, str) or value not in self.choices:
                 raise ParameterError(
-                    f"{self.name} = {value!r} is not allowed: must be {self.range_text()}")
+                    f"{self.name} = {_shown(value)} is not allowed: must be {self.range_text()}")
             return value
         if self.kind == "bool":
             if not isinstance(value, bool):
-                raise ParameterError(
-                    f"{self.name} = {value!r} has type {type(value).__name__}: must be a bool")
+                raise ParameterError(f"{self.name} = {_shown(value)} has type "
+                                     f"{type(value).__name__}: must be a bool")
             return value
         if self.kind == "name":
             if not isinstance(value, str) or any(c.isspace() for c in value):
                 raise ParameterError(
-                    f"{self.name} = {value!r} must be a name without white space")
+                    f"{self.name} = {_shown(value)} must be a name without white space")
             return value
         if self.kind == "path":
             if not isinstance(value, str) or "\0" in value:
-                raise ParameterError(f"{self.name} = {value!r} must be a path (a string)")
+                raise ParameterError(f"{self.name} = {_shown(value)} must be a path (a string)")
             return value
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ParameterError(
-                f"{self.name} = {value!r} has type {type(value).__name__}: must be a number")
+                f"{self.name} = {_shown(value)} has type {type(value).__name__}: must be a number")
         if self.kind == "int":
             if isinstance(value, float):
                 if not value.is_integer():
-                    raise ParameterError(f"{self.name} = {value!r} must be an integer")
+                    raise ParameterError(f"{self.name} = {_shown(value)} must be an integer")
                 value = int(value)
         else:
-            value = float(value)
-        if not math.isfinite(value):
-            raise ParameterError(f"{self.name} = {value!r} is not finite")
+            try:
+                value = float(value)
+            except OverflowError:      # an int beyond any float: out of every range
+                raise ParameterError(f"{self.name} = {_shown(value)} is out of range: "
+                                     f"must be {self.range_text()}") from None
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ParameterError(f"{self.name} = {_shown(value)} is not finite")
         too_low = value <= self.minimum if self.exclusive_minimum else value < self.minimum
         if too_low or value > self.maximum:
             raise ParameterError(
-                f"{self.name} = {value!r} is out of range: must be {self.range_text()}")
+                f"{self.name} = {_shown(value)} is out of range: must be {self.range_text()}")
         return value
+
+
+def _shown(value: Any, limit: int = 60) -> str:
+    """``repr(value)`` for an error message, cut to ``limit`` characters; an integer too
+    long for that by its size alone (one of thousands of digits has no repr: Python
+    refuses the conversion)."""
+    if isinstance(value, int) and value.bit_length() > 4 * limit:
+        return f"an integer of about {round(value.bit_length() * math.log10(2))} digits"
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
 MAX_MASS_RATIO = 1.0e5

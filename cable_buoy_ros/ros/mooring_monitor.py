@@ -95,6 +95,8 @@ from rcl_interfaces.msg import (
     ParameterDescriptor,
     SetParametersResult,
 )
+from rclpy.clock import JumpThreshold
+from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.logging import get_logger
@@ -258,6 +260,7 @@ class MooringMonitorNode(Node):
         super().__init__(NODE_NAME, automatically_declare_parameters_from_overrides=True,
                          **kwargs)
         self._mirroring = False
+        self._rejection_logged: str | None = None   # by _pre_set_parameters, this set
         self._last_log: dict[str, float] = {}
         values = self._declare_all()
         try:
@@ -289,6 +292,12 @@ class MooringMonitorNode(Node):
         self.create_subscription(String, "buoy_parameters", self._on_buoy_parameters,
                                  PARAMETERS_QOS)
         self._timer = self.create_timer(self.monitor.diagnostic_period, self._on_tick)
+        # the staleness counts on the node clock: kept right when use_sim_time switches it
+        # or a /clock goes back (held, or the jumps are not reported)
+        self._clock_jumps = self.get_clock().create_jump_callback(
+            JumpThreshold(min_forward=None, min_backward=Duration(nanoseconds=-1),
+                          on_clock_change=True),
+            post_callback=self._on_clock_jump)
 
         self.add_pre_set_parameters_callback(self._pre_set_parameters)
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -300,6 +309,7 @@ class MooringMonitorNode(Node):
             f"'{self.monitor.mooring_id}', frame '{self.monitor.frame_id}'")
 
     def destroy_node(self) -> None:
+        self._clock_jumps.unregister()
         self._worker.stop()
         self._preparer.stop()
         super().destroy_node()
@@ -332,14 +342,20 @@ class MooringMonitorNode(Node):
         return {**given, **{name: self.get_parameter(name).value for name in SPECS}}
 
     def _pre_set_parameters(self, parameters: list[Parameter]) -> list[Parameter]:
-        """Convert numbers to the spec's type (``ros2 param set ... cable.length 40``)."""
+        """Convert numbers to the spec's type (``ros2 param set ... cable.length 40``), and
+        log the first value its spec refuses: one out of its descriptor's range is rejected
+        by rclpy before :meth:`_on_set_parameters` sees it (which then logs nothing)."""
         converted = []
+        self._rejection_logged = None
         for p in parameters:
             spec = SPECS.get(p.name)
             try:
                 value = spec.validate(p.value) if spec is not None else p.value
-            except ParameterError:
-                value = p.value  # rejected, with its reason, by _on_set_parameters
+            except ParameterError as exc:
+                value = p.value  # rejected, by rclpy's descriptor or by _on_set_parameters
+                if self._rejection_logged is None:
+                    self._rejection_logged = str(exc)
+                    self.get_logger().warn(f"parameter set rejected: {exc}")
             converted.append(Parameter(p.name, value=value) if value is not p.value and
                              type(value) is not type(p.value) else p)
         return converted
@@ -352,7 +368,8 @@ class MooringMonitorNode(Node):
             self.monitor.check_parameter_set({p.name: p.value for p in parameters
                                               if p.name in SPECS})
         except (ParameterError, InfeasibleSystemError) as exc:
-            self.get_logger().warn(f"parameter set rejected: {exc}")
+            if str(exc) != self._rejection_logged:
+                self.get_logger().warn(f"parameter set rejected: {exc}")
             return SetParametersResult(successful=False, reason=str(exc))
         return SetParametersResult(successful=True)
 
@@ -399,6 +416,9 @@ class MooringMonitorNode(Node):
 
     def _on_tick(self) -> None:
         self._carry_out(self.monitor.on_tick(self._now_ns()))
+
+    def _on_clock_jump(self, jump) -> None:
+        self._carry_out(self.monitor.on_clock_change(self._now_ns()))
 
     # --------------------------------------------------------------- outputs
     def _carry_out(self, step: Step) -> None:

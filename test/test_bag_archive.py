@@ -303,14 +303,16 @@ def test_missing_extra_is_one_line(setup, tmp_path, monkeypatch, capsys):
 
 
 def test_argument_errors(setup, tmp_path):
-    cases = [
-        (["--workers", "0"], "at least 1"),
-        (["--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "own workers"),
-    ]
-    for extra, text in cases:
-        args = parse_cli("replay-archive", setup["bags"]["a"], "--params", setup["params"],
-                         "--out", tmp_path / "out", *extra)
-        assert args.run(args) == 2, extra
+    args = parse_cli("replay-archive", setup["bags"]["a"], "--params", setup["params"],
+                     "--out", tmp_path / "out", "--workers", "2", "--scheduler",
+                     "tcp://127.0.0.1:1")
+    assert args.run(args) == 2
+    # argparse's: 99999 once spawned processes until the load average was 139
+    for workers, text in (("0", "at least 1"), ("99999", "at most")):
+        result = run_cli("replay-archive", setup["bags"]["a"], "--params", setup["params"],
+                         "--out", tmp_path / "out", "--workers", workers)
+        assert result.returncode == 2 and text in result.stderr, result.stderr
+        assert len(result.stderr.strip().splitlines()) == 1, result.stderr
     bad = parse_cli("replay-archive", setup["bags"]["a"], "--params", tmp_path / "none.yaml",
                     "--out", tmp_path / "out")
     assert bad.run(bad) == 2
@@ -321,6 +323,9 @@ def test_table_names_tell_equal_names_apart():
                                  Path("/e/2024/m1/rec"), Path("/d/x.mcap"), Path("/d/y")])
     assert names == ["d__2024__m1__rec", "m2__rec", "e__2024__m1__rec", "x", "y"]
     assert len(set(names)) == len(names)
+    # a bag named like the summary: its table was summary.csv, which the summary replaced
+    assert archive.table_names([Path("/d/summary.mcap"), Path("/d/rec")]) == \
+        ["summary~2", "rec"]
 
 
 def test_a_table_store_is_shared_by_the_workers(setup, cluster, tmp_path):

@@ -418,8 +418,28 @@ def test_other_user_errors_exit_2(bags, tmp_path):
     (tmp_path / "exists").mkdir()
     bad_params = tmp_path / "bad.yaml"
     bad_params.write_text("mooring_monitor:\n  ros__parameters:\n    buoy:\n      mass: -3.0\n")
+    old_csv = tmp_path / "old.csv"
+    old_csv.write_text("kept\n")
+    held = _copy(bags["sqlite3"], tmp_path / "holder" / "in")
+    before = {p.name: p.read_bytes() for p in held.iterdir()}
     cases = [
         (["replay", bags["mcap"], tmp_path / "exists"], "exists already"),
+        # each once lost data: an existing CSV replaced without --force, the input bag's
+        # own file overwritten by the CSV, the directory holding the input deleted by
+        # --force, a directory of other things (or ".") replaced by a bag
+        (["replay", bags["mcap"], "--csv", old_csv], "exists already"),
+        (["replay", held, "--csv", _storage_file(held), "--force"], "overwrite the input"),
+        (["replay", held, tmp_path / "holder", "--force"], "holds the input"),
+        (["replay", bags["mcap"], tmp_path / "exists", "--force"], "is not a bag"),
+        (["make-sample-bag", tmp_path / "exists", "--force", "--hours", "0.01"],
+         "is not a bag"),
+        (["replay", bags["mcap"], tmp_path / "same", "--csv", tmp_path / "same"],
+         "two outputs are the same path"),
+        (["plot", old_csv, "--out", old_csv], "overwrite the input"),
+        (["plot", bags["mcap"], "--out", tmp_path / "p.xyz"], "cannot write an image"),
+        (["make-sample-bag", tmp_path / "s", "--hours", "1e305"], "would end after"),   # overflow
+        (["replay", bags["mcap"], "--csv", tmp_path / "x.csv", "--build-workers", "99999"],
+         "at most"),
         (["replay", bags["mcap"], tmp_path / "o1", "--params", tmp_path / "nope.yaml"],
          "not found"),
         (["replay", bags["mcap"], tmp_path / "o2", "--params", bad_params], "buoy.mass"),
@@ -442,7 +462,11 @@ def test_other_user_errors_exit_2(bags, tmp_path):
         assert result.returncode == 2, (args, result.stderr)
         assert len(result.stderr.strip().splitlines()) == 1, result.stderr
         assert text in result.stderr, (text, result.stderr)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.yaml", "exists"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.yaml", "exists", "holder",
+                                                          "old.csv"]
+    assert old_csv.read_text() == "kept\n" and not any((tmp_path / "exists").iterdir())
+    assert sorted(p.name for p in (tmp_path / "holder").iterdir()) == ["in"]
+    assert {p.name: p.read_bytes() for p in held.iterdir()} == before
 
 
 def _children(pid: int) -> set[int]:

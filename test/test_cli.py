@@ -195,7 +195,6 @@ def test_errors_are_one_line_exit_2(tmp_path):
     typo.write_text("mooring_monitor:\n  ros__parameters:\n    buoy:\n      mas: 80.0\n")
     heavy = tmp_path / "heavy.yaml"
     heavy.write_text("/**:\n  ros__parameters:\n    buoy.mass: 500.0\n")
-    missing_dir = tmp_path / "no" / "such" / "dir" / "f.png"
     tiny = tmp_path / "tiny.yaml"        # in range before: overflow in the eigenproblem
     tiny.write_text("/**:\n  ros__parameters:\n    cable.length: 1.0e-300\n")
     cases = [
@@ -211,14 +210,35 @@ def test_errors_are_one_line_exit_2(tmp_path):
         (("frobnicate",), ("invalid choice",)),
         (("analyze", "--params", typo), ("buoy.mas",)),
         (("analyze", "--params", heavy), ("cannot stay taut",)),
-        (("sweep", "--figure", "5", "--out", missing_dir), ()),
+        # a suffix matplotlib cannot write, or none: a ValueError traceback, after drawing
+        (("sweep", "--figure", "3", "--out", tmp_path / "f.xyz"), ("cannot write an image",)),
+        (("sweep", "--figure", "3", "--out", tmp_path / "fig"), ("(no suffix)",)),
+        # below 1e-155, eq (30)'s axial terms overflowed into a spurious root (exit 0)
+        (("modes", "--lambda-over-pi", "1", "--z1", "1", "--eps", "1e-160"), (">= 1e-100",)),
     ]
     # independent processes: run side by side (each spends most of its second importing)
     with ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as pool:
         results = list(pool.map(lambda case: run(*case[0], check=False), cases))
     for (args, words), result in zip(cases, results):
         assert_one_line_error(result, *words)
-    assert not (tmp_path / "no").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["heavy.yaml", "tiny.yaml",
+                                                          "typo.yaml"]
+
+
+def test_json_is_strict_for_infinite_values(tmp_path):
+    """A neutrally buoyant cable's weight ratio and ``--z1 inf`` are infinite: null in the
+    JSON (it printed Infinity, which JSON.parse refuses)."""
+    def refuse(constant):
+        raise ValueError(f"not strict JSON: {constant}")
+    neutral = tmp_path / "neutral.yaml"
+    neutral.write_text("/**:\n  ros__parameters:\n    cable.density: 1025.0\n")
+    summary = json.loads(run("analyze", "--params", neutral, "--json").stdout,
+                         parse_constant=refuse)
+    assert summary["equilibrium"]["weight_ratio"] is None
+    assert all(value is not None for value in summary["in_plane_hz"])
+    modes = json.loads(run("modes", "--lambda-over-pi", "1", "--z1", "inf", "--json").stdout,
+                       parse_constant=refuse)
+    assert modes["z1"] is None and len(modes["in_plane"]) == len(modes["out_of_plane"])
 
 
 def test_analyze_json_is_strict_where_the_closed_form_has_no_value(tmp_path):

@@ -527,6 +527,9 @@ def test_viv_warning_with_physics():
     # each once escaped as an exception other than ParameterError and killed the node
     ("buoy.mass: !!float abc", "a value cannot be read"),
     ("modes.count: !!int x", "a value cannot be read"),
+    ('buoy.mass: !!float ""', "cannot be read .IndexError"),
+    ("fast_path: !!bool maybe", "cannot be read .KeyError"),
+    ('buoy.mass: !!timestamp ""', "cannot be read .AttributeError"),
     ("buoy.mass: " + "9" * 5000, "a value cannot be read"),     # past Python's int digits
     ("buoy.mass: " + "[" * 3000 + "]" * 3000, "nested too deeply"),
     # refused as rcl refuses them: nine levels of nine (317 bytes) once took 36 GiB to

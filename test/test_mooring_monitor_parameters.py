@@ -205,6 +205,7 @@ def test_hostile_buoy_parameters_leave_the_node_running(ros, monitor_io, launch_
         "buoy.mass: *l4"       # five levels: a loader taking aliases fails on the reason
     for rejected, (text, reason) in enumerate([
             ("{buoy.mass: !!float abc}", "a value cannot be read"),
+            ("buoy.mass: !!bool maybe", "a value cannot be read (KeyError"),
             ("{buoy.mass: " + "9" * 400 + "}", "an integer of about 400 digits"),
             ("{buoy.mass: " + "9" * 5000 + "}", "a value cannot be read"),
             ("{buoy.mass: " + "[" * 1500 + "]" * 1500 + "}", "nested too deeply"),

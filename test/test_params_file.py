@@ -255,6 +255,7 @@ def test_yaml_unclosed_flow_sequence(write):
 
 @pytest.mark.parametrize("value, reason", [
     ("!!float abc", "a value cannot be read"),
+    ('!!float ""', "a value cannot be read (IndexError"),
     ("9" * 5000, "a value cannot be read"),
     ("[" * 3000 + "]" * 3000, "nested too deeply"),
 ])

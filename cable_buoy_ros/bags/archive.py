@@ -77,6 +77,9 @@ EXTRA_HINT = "pip install 'cable_buoy_ros[archive]' (or pip install -r requireme
 STRING_COLUMNS = frozenset({"time_utc", "cause", "outcome", "viv_state", "viv_event",
                             "viv_triggers"})
 
+SUMMARY_NAME = "summary"
+"""The summary's file stem in ``--out``: no bag's table takes it (``summary~2.csv``)."""
+
 SUMMARY_COLUMNS = (
     "bag", "table", "status", "error", "first_time", "last_time", "first_time_utc",
     "last_time_utc", "hours", "messages", "rows", "analyses", "viv_warning_hours",
@@ -138,8 +141,9 @@ def table_names(bags: Sequence[Path]) -> list[str]:
                 grown = True
         if not clashes or not grown:
             break
-    # still equal (cannot happen for distinct resolved paths, but never overwrite a table)
-    seen: dict[str, int] = {}
+    # still equal (cannot happen for distinct resolved paths, but never overwrite a table),
+    # or a bag named like the summary (its table was summary.csv, overwritten by it)
+    seen: dict[str, int] = {SUMMARY_NAME: 1}
     out = []
     for name in names:
         seen[name] = seen.get(name, 0) + 1
@@ -388,7 +392,8 @@ def replay_one(job: dict, config, topic: str | None = None) -> dict:
                                                 dir=table.parent))
                 stack.callback(shutil.rmtree, workdir, True)
                 csv_path = workdir / "table.csv"
-            result = replay_bag(job["bag"], None, config, csv_path=csv_path,
+            # a re-run replaces the table of a bag that changed
+            result = replay_bag(job["bag"], None, config, csv_path=csv_path, overwrite=True,
                                 progress=False, on_progress=reporter)
             row = table_summary(csv_path)
             if job["fmt"] == "parquet":
@@ -671,7 +676,7 @@ def run_archive(bags: Sequence[str | os.PathLike], out_dir: str | os.PathLike, *
                 raise
     display.close()
     result.rows = [rows[i] for i in range(len(jobs))]
-    result.summary = out_dir / "summary.csv"
+    result.summary = out_dir / f"{SUMMARY_NAME}.csv"
     _write_summary(result.summary, result.rows)
     result.seconds = time.monotonic() - started
     return result

@@ -54,6 +54,7 @@ __all__ = [
     "BagWriter",
     "STORAGE_FORMATS",
     "atomic_path",
+    "check_outputs",
     "fq_topic",
     "message_class",
     "qos_sensor_data",
@@ -528,6 +529,9 @@ class BagWriter:
         if self.path.exists() and not overwrite:
             raise BagError("output exists already (remove it or choose another name)",
                            path=self.path)
+        if self.path.exists() and not _is_bag_directory(self.path):
+            # --force replaces a bag, never a file or a directory of other things ("." too)
+            raise BagError("output exists and is not a bag: not replaced", path=self.path)
         self._tmpdir: Path | None = None
         self._writer: Writer | None = None
         self._conns: dict[str, Any] = {}
@@ -698,6 +702,28 @@ def _mcap_fill_chunk(storage, chunk, pieces: list[bytes], rows) -> None:
         storage.channel_stats[cid] += count
 
 
+def _is_bag_directory(path: Path) -> bool:
+    return path.is_dir() and not path.is_symlink() and (path / "metadata.yaml").is_file()
+
+
+def check_outputs(inputs: Sequence[str | os.PathLike],
+                  outputs: Sequence[str | os.PathLike | None]) -> None:
+    """Raise BagError before anything is written if an output is an input, lies inside
+    one (``--csv IN_BAG/x.db3``) or holds one (``OUT_BAG`` a directory around ``IN_BAG``,
+    which replacing it would delete), or if two outputs are the same path."""
+    given = [Path(o) for o in outputs if o is not None]
+    resolved = [o.resolve() for o in given]
+    for output, path in zip(given, resolved):
+        for source in inputs:
+            source = Path(source).resolve()
+            if path == source or source in path.parents:
+                raise BagError(f"output would overwrite the input {source}", path=output)
+            if path in source.parents:
+                raise BagError(f"output holds the input {source}: not replaced", path=output)
+    if len(set(resolved)) < len(resolved):
+        raise BagError("two outputs are the same path", path=given[0])
+
+
 def _remove(path: Path) -> None:
     if path.is_dir() and not path.is_symlink():
         shutil.rmtree(path)
@@ -711,7 +737,10 @@ def atomic_path(target: str | os.PathLike, *, overwrite: bool = True) -> Iterato
     delete it on any exception (KeyboardInterrupt included)."""
     target = Path(target)
     if target.exists() and not overwrite:
-        raise BagError("output exists already", path=target)
+        raise BagError("output exists already (remove it, choose another name or --force)",
+                       path=target)
+    if target.is_dir():
+        raise BagError("output is a directory: not replaced", path=target)
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.stem}.", suffix=f".partial{target.suffix}",
                                dir=target.parent)

@@ -74,8 +74,8 @@ import numpy as np
 from cable_buoy_ros.monitor import cdr
 from cable_buoy_ros.ros import messages
 from cable_buoy_ros import physics
-from cable_buoy_ros.bags.bag_io import (BagError, BagReader, BagWriter, STORAGE_FORMATS, atomic_path, fq_topic,
-                     qos_latched)
+from cable_buoy_ros.bags.bag_io import (STORAGE_FORMATS, BagError, BagReader, BagWriter,
+                                        atomic_path, check_outputs, fq_topic, qos_latched)
 from cable_buoy_ros.monitor.monitor import OPTION_SPECS, Monitor, check_node_parameters
 from cable_buoy_ros.monitor.table_store import TableStore, store_for
 from cable_buoy_ros.monitor.threads import (DEFAULT_BLAS_THREADS, limit_blas_threads,
@@ -640,6 +640,7 @@ def replay_bag(in_bag: str | os.PathLike, out_bag: str | os.PathLike | None,
     output exists afterwards in that case.
     """
     in_bag = Path(in_bag)
+    check_outputs([in_bag], [out_bag, csv_path])
     config = config or ReplayConfig()
     cur_topic = fq_topic(config.current_topic)
     par_topic = fq_topic(config.parameters_topic)
@@ -679,7 +680,7 @@ def replay_bag(in_bag: str | os.PathLike, out_bag: str | os.PathLike | None,
             # pieces built are kept even if the replay fails: they stay right
             stack.callback(replayer.analyze.keep)
             if csv_path is not None:
-                tmp_csv = stack.enter_context(atomic_path(csv_path, overwrite=True))
+                tmp_csv = stack.enter_context(atomic_path(csv_path, overwrite=overwrite))
                 csv_file = stack.enter_context(open(tmp_csv, "w", newline="", encoding="utf-8"))
                 replayer.row = _CsvSink(csv_file, replayer.monitor.settings.mode_count)
             copy = writer is not None and copy_inputs

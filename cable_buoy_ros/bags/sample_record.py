@@ -104,8 +104,9 @@ class SampleRecordConfig:
             raise ValueError(f"start_ns = {self.start_ns!r} must be a time builtin_interfaces/"
                              f"Time can stamp: from 0 to {LAST_STAMP_NS}")
         # checked before a sample is written: a stamp past int32 seconds fails mid-write
-        last_ns = self.start_ns + (self.sample_count - 1) * self.period_ns
-        if last_ns > LAST_STAMP_NS:
+        # (far beyond, in floating point first: the sample count of 1e305 hours overflows)
+        if (self.hours * 3.6e12 > 2.0 * LAST_STAMP_NS
+                or self.start_ns + (self.sample_count - 1) * self.period_ns > LAST_STAMP_NS):
             latest = (LAST_STAMP_NS - self.start_ns) / 3.6e12
             raise ValueError(f"hours = {self.hours!r}: the record would end after "
                              f"{_utc(LAST_STAMP_NS)}, the last time builtin_interfaces/Time "

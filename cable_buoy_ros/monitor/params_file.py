@@ -84,16 +84,22 @@ _Loader.add_implicit_resolver(
 def _load_yaml(text: str):
     """The document of ``text`` read by :class:`_Loader`; any refusal is a YAMLError.
 
-    Besides its syntax errors, a loader raises ValueError where an explicit tag's value
-    cannot be read (``!!float abc``) or an integer has more digits than Python converts,
-    and RecursionError for nesting deeper than the interpreter's stack.
+    Besides its syntax errors, a loader's constructors fail on explicit tags whose value
+    they cannot read, each in its own way (``!!float abc`` ValueError, ``!!float ""``
+    IndexError, ``!!bool maybe`` KeyError, ``!!timestamp ""`` AttributeError), on an
+    integer of more digits than Python converts (ValueError), and on nesting deeper than
+    the interpreter's stack (RecursionError): the text is untrusted (a topic's message),
+    so whatever they raise means it cannot be read.
     """
     try:
         return yaml.load(text, Loader=_Loader)  # noqa: S506 - SafeLoader subclass
+    except yaml.YAMLError:
+        raise
     except RecursionError:
         raise yaml.YAMLError("nested too deeply") from None
-    except (ValueError, TypeError, OverflowError) as exc:
-        raise yaml.YAMLError(f"a value cannot be read: {exc}") from None
+    except Exception as exc:  # noqa: BLE001 -- see above
+        raise yaml.YAMLError(f"a value cannot be read ({type(exc).__name__}: {exc})") \
+            from None
 
 
 def _one_line(text: str, limit: int = 200) -> str:

@@ -13,11 +13,12 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import signal
 import sys
 import threading
 
-from cable_buoy_ros.bags.bag_io import STORAGE_FORMATS, BagError
+from cable_buoy_ros.bags.bag_io import STORAGE_FORMATS, BagError, check_outputs
 
 __all__ = ["register", "EXIT_USAGE"]
 
@@ -41,6 +42,17 @@ def _positive_integer(text: str) -> int:
         raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be at least 1: {text!r}")
+    return value
+
+
+def _process_count(text: str) -> int:
+    """A count of worker processes, at most four per core: each computes on one BLAS
+    thread, so more only compete (99999 once spawned until the load average was 139)."""
+    value = _positive_integer(text)
+    limit = 4 * (os.cpu_count() or 1)
+    if value > limit:
+        raise argparse.ArgumentTypeError(f"must be at most {limit} (four per core of this "
+                                         f"machine): {text!r}")
     return value
 
 
@@ -127,8 +139,6 @@ def _replay(args) -> int:
 def _replay_archive(args) -> int:
     from cable_buoy_ros.bags.archive import ArchiveError, run_archive
 
-    if args.workers is not None and args.workers < 1:
-        raise ArchiveError(f"--workers must be at least 1, not {args.workers}")
     if args.workers is not None and args.scheduler is not None:
         raise ArchiveError("--workers is for the local cluster; the cluster at --scheduler "
                            "has its own workers")
@@ -145,8 +155,11 @@ def _replay_archive(args) -> int:
 
 
 def _plot(args) -> int:
-    from cable_buoy_ros.tools.plotting import format_summary, load_results, plot_results, summarize
+    from cable_buoy_ros.tools.plotting import (format_summary, image_format, load_results,
+                                               plot_results, summarize)
 
+    check_outputs([args.source], [args.out])
+    image_format(args.out)              # before the bag is read
     results = load_results(args.source)
     path = plot_results(results, args.out, title=args.title)
     if not args.quiet:
@@ -191,7 +204,8 @@ def register(subparsers) -> None:
                    help="output bag directory (must not exist unless --force); "
                         "may be left out with --csv")
     p.add_argument("--params", help="ROS params file of the node (default: Table 1 defaults)")
-    p.add_argument("--csv", help="write a CSV time series here")
+    p.add_argument("--csv", help="write a CSV time series here (must not exist unless "
+                                 "--force)")
     p.add_argument("--storage", choices=STORAGE_FORMATS,
                    help="output storage (default: that of the input)")
     p.add_argument("--compress", action="store_true",
@@ -205,14 +219,15 @@ def register(subparsers) -> None:
                    help="keep the fast path's tables in DIR, one file per parameter set, and "
                         "start from those kept there (default: the params file's table_store; "
                         "none)")
-    p.add_argument("--build-workers", type=_positive_integer, default=1, metavar="N",
+    p.add_argument("--build-workers", type=_process_count, default=1, metavar="N",
                    help="processes building the fast path's tables (the same tables, "
                         "sooner on several cores; default 1: in this process)")
     p.add_argument("--current-topic", default="/current")
     p.add_argument("--parameters-topic", default="/buoy_parameters")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bar on stderr (default: when stderr is a terminal)")
-    p.add_argument("--force", action="store_true", help="replace an existing output bag")
+    p.add_argument("--force", action="store_true",
+                   help="replace an existing output bag or CSV (never the input)")
     p.set_defaults(run=_guard("replay", _replay))
 
     p = subparsers.add_parser(
@@ -225,7 +240,7 @@ def register(subparsers) -> None:
     p.add_argument("bags", nargs="+", metavar="BAG", help="input bags (directory, .db3, .mcap)")
     p.add_argument("--params", required=True, help="ROS params file of the node")
     p.add_argument("--out", required=True, help="output folder (tables, summary.csv)")
-    p.add_argument("--workers", type=int,
+    p.add_argument("--workers", type=_process_count,
                    help="worker processes of the local cluster (default: the machine's cores)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="use the Dask cluster of this scheduler (e.g. tcp://host:8786); "

@@ -11,6 +11,7 @@ import json
 import math
 import sys
 
+from cable_buoy_ros.bags.bag_io import BagError
 from cable_buoy_ros.tools import bag_cli
 from cable_buoy_ros.tools.figures import FIGURES, save_figure, table1_strain
 from cable_buoy_ros.monitor.monitor import Monitor, check_node_parameters
@@ -28,6 +29,11 @@ MAX_LAMBDA_OVER_PI = 1.0e6
 """Largest lambda/pi ``modes`` takes (the paper's figures span 0 to 10; lambda^2 overflows
 from 1e153)."""
 
+MIN_STRAIN = 1e-100
+"""Smallest strain ``modes`` takes: eq (30)'s roots are the same (within 1e-12) from
+1e-15 down to 1e-150 and overflow below about 1e-155 (a spurious root appears); a
+line's strain T / EA is above 1e-18 for a micronewton on EA 1e12 N."""
+
 
 class CliError(Exception):
     """A user error: reported as one line, exit code 2."""
@@ -37,6 +43,21 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message):
         raise CliError(message)
 
+
+def _print_json(value) -> None:
+    """``value`` as strict JSON: RFC 8259 has no Infinity or NaN (a neutrally buoyant
+    cable's weight ratio, ``--z1 inf``), so they are null, as JavaScript writes them."""
+    print(json.dumps(_finite(value), indent=2, allow_nan=False))
+
+
+def _finite(value):
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {key: _finite(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(item) for item in value]
+    return value
 
 def load_model(path):
     """SystemParameters and AnalysisSettings from the node's ROS params file.
@@ -67,7 +88,7 @@ def _analyze(args) -> int:
         raise CliError("--current takes SPEED or VE VN")
     result = analyze(system, east, north, settings)
     if args.json:
-        print(json.dumps(result.to_dict(), indent=2))
+        _print_json(result.to_dict())
     else:
         _print_table(result)
     return 0
@@ -123,8 +144,9 @@ def _modes(args) -> int:
         raise CliError(f"--z1 {args.z1:g} must be >= 0 and <= {MAX_MASS_RATIO:g}, or inf "
                        "(beyond, eq (30)'s lowest roots lose their accuracy)")
     eps = table1_strain() if args.eps is None else args.eps
-    if not (0 < eps < math.inf):
-        raise CliError(f"--eps {eps:g} must be finite and > 0")
+    if not (MIN_STRAIN <= eps < math.inf):
+        raise CliError(f"--eps {eps:g} must be finite and >= {MIN_STRAIN:g} (below, eq (30)'s "
+                       "axial terms overflow)")
     if not 1 <= args.modes <= 100000:
         raise CliError(f"--modes {args.modes} must be between 1 and 100000")
     lambda_squared = (args.lambda_over_pi * math.pi)**2
@@ -135,7 +157,7 @@ def _modes(args) -> int:
         "out_of_plane": (out_of_plane_eigenvalues(args.z1, count=args.modes) / math.pi).tolist(),
     }
     if args.json:
-        print(json.dumps(result, indent=2))
+        _print_json(result)
     else:
         print(" n   in-plane eta/pi   out-of-plane eta/pi")
         for number, (in_plane, out_of_plane) in enumerate(
@@ -194,7 +216,7 @@ def main(argv=None) -> int:
         limit_blas_threads()  # the replay applies its params file's blas_threads itself
         return args.run(args)
     except (CliError, ParameterError, InfeasibleSystemError,
-            ParamsFileError, OSError) as error:
+            ParamsFileError, BagError, OSError) as error:
         print(f"cable-buoy: error: {error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -179,19 +179,17 @@ FIGURES = {"3": figure3, "4": figure4, "5": figure5, "9": figure9, "moordyn": fi
 
 
 def save_figure(number: str, path) -> Path:
-    """Draw figure ``number`` and write it to ``path`` atomically (temp file + rename)."""
+    """Draw figure ``number`` and write it to ``path`` atomically (:func:`.save_image`)."""
     import matplotlib
     matplotlib.use("Agg")
     from matplotlib import pyplot
 
-    path = Path(path)
+    from cable_buoy_ros.tools.plotting import image_format, save_image
+
+    image_format(path)                  # a bad suffix before the figure's computation
     figure = FIGURES[number](pyplot)
     figure.tight_layout()
-    temporary = path.with_name(f".{path.name}.partial{path.suffix}")
     try:
-        figure.savefig(temporary, dpi=120)
-        temporary.replace(path)
+        return save_image(figure, path, dpi=120)
     finally:
         pyplot.close(figure)
-        temporary.unlink(missing_ok=True)
-    return path

@@ -117,7 +117,11 @@ def _load_bag(path: Path, node: str = "/mooring_monitor") -> Results:
         wanted = [x for x in (eq_topic, in_topic, out_topic, diag_topic) if x in reader.topics]
         for bag_msg, msg in reader.decoded(wanted):
             if bag_msg.topic == eq_topic:
-                fields = equilibrium_from_message(msg)
+                try:
+                    fields = equilibrium_from_message(msg)
+                except ValueError as exc:     # the right type, another layout
+                    raise BagError(f"unreadable equilibrium message: {exc}", path=path,
+                                   topic=eq_topic, timestamp=bag_msg.timestamp) from None
                 t.append(_equilibrium_stamp_s(fields))
                 e.append(fields["current_east"])
                 n.append(fields["current_north"])
@@ -235,12 +239,13 @@ def format_summary(summary: dict) -> str:
 
 def plot_results(results: Results, out: str | os.PathLike, *, title: str | None = None,
                  modes: int = 2) -> Path:
-    """Write the figure (PNG/SVG/PDF by suffix) atomically; return its path."""
+    """Write the figure (PNG/SVG/PDF by suffix, :func:`save_image`); return its path."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     out = Path(out)
+    image_format(out)
     if not results.updates:
         raise BagError("nothing to plot: no analyses", path=results.source)
     t0 = results.time[0]
@@ -283,13 +288,36 @@ def plot_results(results: Results, out: str | os.PathLike, *, title: str | None 
         ax_v.legend(handles + [Patch(color="tab:red", alpha=0.15)], labels + ["VIV warning"],
                     loc="upper right", fontsize=8, ncol=4)
     fig.suptitle(title or f"Mooring monitor: {Path(results.source).name}")
-    suffix = out.suffix.lower().lstrip(".") or "png"
     try:
-        with atomic_path(out) as tmp:
-            fig.savefig(tmp, format=suffix, dpi=110)
+        return save_image(fig, out, dpi=110)
     finally:
         plt.close(fig)
-    return out
+
+
+def image_format(out: str | os.PathLike) -> str:
+    """The image format ``out``'s suffix names, checked before anything is drawn:
+    BagError (one line) for a suffix matplotlib cannot write (none, or ``.xyz``) or a
+    directory at ``out``."""
+    from matplotlib.figure import Figure
+
+    out = Path(out)
+    formats = Figure().canvas.get_supported_filetypes()
+    suffix = out.suffix.lower().lstrip(".")
+    if suffix not in formats:
+        raise BagError(f"cannot write an image of type {suffix or '(no suffix)'!r}: the "
+                       f"suffix must be one of .{', .'.join(sorted(formats))}", path=out)
+    if out.is_dir():
+        raise BagError("output is a directory: not replaced", path=out)
+    return suffix
+
+
+def save_image(figure, out: str | os.PathLike, dpi: int) -> Path:
+    """Write a matplotlib ``figure`` to ``out`` atomically, in the format its suffix names
+    (:func:`image_format`)."""
+    suffix = image_format(out)
+    with atomic_path(out) as temporary:
+        figure.savefig(temporary, format=suffix, dpi=dpi)
+    return Path(out)
 
 
 def _break_gaps(results: Results) -> Results:

@@ -350,6 +350,15 @@ def _wrong_typed(path: Path) -> Path:
     return path
 
 
+def _layoutless_equilibrium(path: Path) -> Path:
+    """An output bag whose ``~/equilibrium`` has the right type but no layout."""
+    from std_msgs.msg import Float64MultiArray
+    with BagWriter(path, "mcap") as w:
+        w.add_topic("/mooring_monitor/equilibrium", "std_msgs/msg/Float64MultiArray")
+        w.write("/mooring_monitor/equilibrium", 1, Float64MultiArray(data=[1.0, 2.0]))
+    return path
+
+
 def _empty(path: Path) -> Path:
     with BagWriter(path, "mcap") as w:
         w.add_topic("/current", "geometry_msgs/msg/TwistStamped", qos_sensor_data())
@@ -437,6 +446,8 @@ def test_other_user_errors_exit_2(bags, tmp_path):
          "two outputs are the same path"),
         (["plot", old_csv, "--out", old_csv], "overwrite the input"),
         (["plot", bags["mcap"], "--out", tmp_path / "p.xyz"], "cannot write an image"),
+        (["plot", _layoutless_equilibrium(tmp_path / "layoutless"), "--out",
+          tmp_path / "p.png"], "unreadable equilibrium message"),       # a ValueError
         (["make-sample-bag", tmp_path / "s", "--hours", "1e305"], "would end after"),   # overflow
         (["replay", bags["mcap"], "--csv", tmp_path / "x.csv", "--build-workers", "99999"],
          "at most"),
@@ -463,7 +474,7 @@ def test_other_user_errors_exit_2(bags, tmp_path):
         assert len(result.stderr.strip().splitlines()) == 1, result.stderr
         assert text in result.stderr, (text, result.stderr)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.yaml", "exists", "holder",
-                                                          "old.csv"]
+                                                          "layoutless", "old.csv"]
     assert old_csv.read_text() == "kept\n" and not any((tmp_path / "exists").iterdir())
     assert sorted(p.name for p in (tmp_path / "holder").iterdir()) == ["in"]
     assert {p.name: p.read_bytes() for p in held.iterdir()} == before

@@ -13,8 +13,9 @@ construction.
 Inputs
 ------
 :meth:`Monitor.on_current` (east, north [m/s], stamp [ns], node time [ns]):
-    rejected (ERROR, previous outputs kept) unless both components are finite
-    and the speed is <= :data:`MAX_CURRENT_SPEED`; ignored when it differs from
+    rejected (ERROR, previous outputs kept) unless both components are finite,
+    the speed is <= :data:`MAX_CURRENT_SPEED` and the stamp within
+    :data:`STAMP_RANGE_NS`; ignored when it differs from
     the current of the last analysis request by no more than the deadband
     (vector difference, m/s); otherwise an analysis is requested.  An unstamped
     current (stamp 0) takes the node time.
@@ -26,6 +27,8 @@ Inputs
     of range, or if the result has no taut equilibrium at any current.  An
     accepted update that changes the model re-analyses the latest current.
 :meth:`Monitor.on_tick` (node time): the periodic diagnostics.
+:meth:`Monitor.on_clock_change` (node time): the node clock changed source or went
+    back; the last current's age counts from then.
 :meth:`Monitor.on_analysis` (a request and its :meth:`Monitor.compute` result):
     a result computed for parameters that have changed since is dropped (the
     change requested a new analysis), and so is one older than a result already

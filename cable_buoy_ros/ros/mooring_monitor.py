@@ -65,7 +65,8 @@ latched in every case.
 Stamps: analysis outputs carry the stamp of the current they were computed for
 (also when a parameter change re-analyses it); an unstamped current (stamp 0)
 gets the node clock at reception.  Diagnostics carry the node clock, which is
-also what staleness is measured on, so ``use_sim_time`` works throughout.
+also what staleness is measured on, so ``use_sim_time`` works throughout (switched at
+run time too: a clock change or a jump back restarts the age of the last current).
 The latched ``/diagnostics`` publisher is compatible with the usual volatile
 subscribers (diagnostic_aggregator, rqt).
 

@@ -61,9 +61,9 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'mooring_monitor = cable_buoy_ros.ros.mooring_monitor:main',
-            'bag_player = cable_buoy_ros.bags.bag_player:main',
-            'cable-buoy = cable_buoy_ros.tools.cli:main',
+            'mooring_monitor = cable_buoy_ros.tools.entry_points:mooring_monitor',
+            'bag_player = cable_buoy_ros.tools.entry_points:bag_player',
+            'cable-buoy = cable_buoy_ros.tools.entry_points:cable_buoy',
         ],
     },
 )

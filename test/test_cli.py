@@ -4,9 +4,12 @@ import json
 import math
 import os
 import re
+import signal
 import subprocess
 import sys
+import time
 from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -223,6 +226,18 @@ def test_errors_are_one_line_exit_2(tmp_path):
         assert_one_line_error(result, *words)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["heavy.yaml", "tiny.yaml",
                                                           "typo.yaml"]
+
+
+def test_ctrl_c_while_the_command_imports_is_exit_130():
+    """SIGINT 0.2 s after ``cable-buoy`` starts (its console script), while numpy and scipy
+    import: exit 130 and no traceback, as once it runs."""
+    script = Path(sys.executable).parent / "cable-buoy"
+    process = subprocess.Popen([str(script), "analyze", "--current", "1"], text=True,
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    time.sleep(0.2)                # deliberately early: the point is the import
+    process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 130 and "Traceback" not in stderr, stderr
 
 
 def test_json_is_strict_for_infinite_values(tmp_path):

@@ -15,7 +15,7 @@ import time
 import pytest
 
 from cable_buoy_ros.monitor.cdr import equilibrium_from_message, equilibrium_stamp_ns
-from conftest import node_environment
+from conftest import NodeProcess, node_command, node_environment
 
 S = 1_000_000_000
 STORM_RATE = 1200.0       # Hz: comfortably >= 1 kHz
@@ -187,6 +187,19 @@ def test_clean_exit_on_signal_while_busy(ros, ros_domain, monitor_io, launch_nod
     output = node.output()
     assert code == 0, output[-3000:]
     assert "Traceback" not in output, output[-3000:]
+
+
+def test_ctrl_c_while_the_node_imports_is_a_clean_exit(ros_domain, tmp_path):
+    """SIGINT 0.3 s after ``ros2 run`` (its console script), while numpy, scipy and rclpy
+    import (about 2 s here): exit 0 and no traceback, as once it runs (it was a
+    KeyboardInterrupt traceback from inside an import, status -2)."""
+    process = NodeProcess(node_command(), node_environment(ros_domain), tmp_path)
+    try:
+        time.sleep(0.3)            # deliberately early: the point is the import
+        assert process.stop(signal.SIGINT) == 0, process.output()
+        assert "Traceback" not in process.output(), process.output()
+    finally:
+        process.close()
 
 
 def test_sigusr1_prints_every_threads_stack_and_the_node_goes_on(ros, monitor_io,

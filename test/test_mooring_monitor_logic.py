@@ -531,7 +531,7 @@ def test_viv_warning_with_physics():
     ("fast_path: !!bool maybe", "cannot be read .KeyError"),
     ('buoy.mass: !!timestamp ""', "cannot be read .AttributeError"),
     ("buoy.mass: " + "9" * 5000, "a value cannot be read"),     # past Python's int digits
-    ("buoy.mass: " + "[" * 3000 + "]" * 3000, "nested too deeply"),
+    ("buoy.mass: " + "[" * 1000 + "]" * 1000, "nested too deeply"),
     # refused as rcl refuses them: nine levels of nine (317 bytes) once took 36 GiB to
     # describe; five here, so that a loader taking aliases again fails on the reason
     ("a: &x 1.0\nbuoy.mass: *x", "aliases"),

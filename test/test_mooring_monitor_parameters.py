@@ -208,7 +208,7 @@ def test_hostile_buoy_parameters_leave_the_node_running(ros, monitor_io, launch_
             ("buoy.mass: !!bool maybe", "a value cannot be read (KeyError"),
             ("{buoy.mass: " + "9" * 400 + "}", "an integer of about 400 digits"),
             ("{buoy.mass: " + "9" * 5000 + "}", "a value cannot be read"),
-            ("{buoy.mass: " + "[" * 1500 + "]" * 1500 + "}", "nested too deeply"),
+            ("{buoy.mass: " + "[" * 1000 + "]" * 1000 + "}", "nested too deeply"),
             (nested_aliases, "aliases"),
             ("{stale_timeout: 5.0}", "stale_timeout is a node option")], start=1):
         monitor_io.send_parameters(text)

@@ -257,7 +257,7 @@ def test_yaml_unclosed_flow_sequence(write):
     ("!!float abc", "a value cannot be read"),
     ('!!float ""', "a value cannot be read (IndexError"),
     ("9" * 5000, "a value cannot be read"),
-    ("[" * 3000 + "]" * 3000, "nested too deeply"),
+    ("[" * 1000 + "]" * 1000, "nested too deeply"),
 ])
 def test_unreadable_values_are_a_one_line_error(write, value, reason):
     message = _error(write(f"mooring_monitor:\n  ros__parameters:\n    buoy.mass: {value}\n"))

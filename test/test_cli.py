@@ -228,14 +228,15 @@ def test_errors_are_one_line_exit_2(tmp_path):
                                                           "typo.yaml"]
 
 
-def test_ctrl_c_while_the_command_imports_is_exit_130():
-    """SIGINT 0.2 s after ``cable-buoy`` starts (its console script), while numpy and scipy
-    import: exit 130 and no traceback, as once it runs."""
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_while_the_command_imports_is_exit_130(sig):
+    """SIGINT or SIGTERM 0.2 s after ``cable-buoy`` starts (its console script), while
+    numpy and scipy import: exit 130 and no traceback, as its commands end on them."""
     script = Path(sys.executable).parent / "cable-buoy"
     process = subprocess.Popen([str(script), "analyze", "--current", "1"], text=True,
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     time.sleep(0.2)                # deliberately early: the point is the import
-    process.send_signal(signal.SIGINT)
+    process.send_signal(sig)
     _, stderr = process.communicate(timeout=60)
     assert process.returncode == 130 and "Traceback" not in stderr, stderr
 

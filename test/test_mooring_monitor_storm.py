@@ -189,14 +189,15 @@ def test_clean_exit_on_signal_while_busy(ros, ros_domain, monitor_io, launch_nod
     assert "Traceback" not in output, output[-3000:]
 
 
-def test_ctrl_c_while_the_node_imports_is_a_clean_exit(ros_domain, tmp_path):
-    """SIGINT 0.3 s after ``ros2 run`` (its console script), while numpy, scipy and rclpy
-    import (about 2 s here): exit 0 and no traceback, as once it runs (it was a
-    KeyboardInterrupt traceback from inside an import, status -2)."""
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_while_the_node_imports_is_a_clean_exit(ros_domain, tmp_path, sig):
+    """SIGINT or SIGTERM 0.3 s after ``ros2 run`` (its console script), while numpy, scipy
+    and rclpy import (about 2 s here): exit 0 and no traceback, as once it runs (it was a
+    KeyboardInterrupt traceback from inside an import, status -2, or status -15)."""
     process = NodeProcess(node_command(), node_environment(ros_domain), tmp_path)
     try:
         time.sleep(0.3)            # deliberately early: the point is the import
-        assert process.stop(signal.SIGINT) == 0, process.output()
+        assert process.stop(sig) == 0, process.output()
         assert "Traceback" not in process.output(), process.output()
     finally:
         process.close()

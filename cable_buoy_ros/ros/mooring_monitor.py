@@ -503,9 +503,14 @@ def main(args=None) -> int:
     # the context found shut down after a wait) as SIGTERM does.  A KeyboardInterrupt would
     # land in whatever Python frame runs -- a finaliser in the middle of a callback prints a
     # traceback and is ignored.  A SIGINT ignored by the parent (a background job) stays
-    # ignored.
+    # ignored.  Until init has installed rclpy's handlers, the ones here note a SIGINT or a
+    # SIGTERM, which then ends the node as after (one during init was lost: the node went
+    # on, fresh68); afterwards rclpy calls them behind its own, and they note it again.
+    early_signals: list[int] = []
     if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
-        signal.signal(signal.SIGINT, lambda signum, frame: None)
+        signal.signal(signal.SIGINT, lambda signum, frame: early_signals.append(signum))
+    if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
+        signal.signal(signal.SIGTERM, lambda signum, frame: early_signals.append(signum))
     # a node that seems hung: ``kill -USR1 PID`` prints every thread's Python stack to stderr
     faulthandler.register(signal.SIGUSR1, all_threads=True)
     faulthandler.enable(all_threads=True)   # and on a crash (SIGSEGV, SIGABRT, ...)
@@ -518,9 +523,10 @@ def main(args=None) -> int:
     node = None
     code = 0
     try:
-        node = MooringMonitorNode()
-        executor.add_node(node)
-        spin_until_shutdown(executor)
+        if not early_signals:
+            node = MooringMonitorNode()
+            executor.add_node(node)
+            spin_until_shutdown(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ConfigurationError as exc:

@@ -61,6 +61,48 @@ def run_cli(*args: str, env: dict | None = None, timeout: float = 300.0,
                           text=True, timeout=timeout, stdin=subprocess.DEVNULL)
 
 
+# Many cable-buoy commands in one process, one after another, as if each were its own: its
+# exit status, stdout and stderr (with the warnings a fresh process would print there --
+# catch_warnings makes the interpreter forget those already shown -- and a traceback if one
+# escapes).  A fresh process for each of a test's twenty error cases spent 20 s importing
+# numpy and scipy.
+CLI_BATCH_RUNNER = (
+    "import contextlib, io, json, signal, sys, traceback, warnings\n"
+    "signal.signal(signal.SIGINT, signal.default_int_handler)\n"
+    "from cable_buoy_ros.tools import cli\n"
+    "results = []\n"
+    "for argv in json.load(sys.stdin):\n"
+    "    out, err = io.StringIO(), io.StringIO()\n"
+    "    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), \\\n"
+    "            warnings.catch_warnings():\n"
+    "        try:\n"
+    "            status = cli.main(argv)\n"
+    "        except SystemExit as exit:\n"
+    "            status = exit.code\n"
+    "        except BaseException:\n"
+    "            traceback.print_exc()\n"
+    "            status = 1\n"
+    "    results.append([0 if status is None else status, out.getvalue(), err.getvalue()])\n"
+    "json.dump(results, sys.stdout)\n"
+)
+
+
+def run_cli_batch(*commands, timeout: float = 300.0) -> list[subprocess.CompletedProcess]:
+    """Each of ``commands`` (argument lists of ``cable-buoy``) run by :data:`CLI_BATCH_RUNNER`
+    in one process, in order: one CompletedProcess each."""
+    import json
+    import os
+    commands = [[str(a) for a in command] for command in commands]
+    environment = dict(os.environ)
+    environment["PYTHONPATH"] = os.pathsep.join(
+        [str(REPO)] + [p for p in environment.get("PYTHONPATH", "").split(os.pathsep) if p])
+    batch = subprocess.run([sys.executable, "-c", CLI_BATCH_RUNNER], input=json.dumps(commands),
+                           env=environment, capture_output=True, text=True, timeout=timeout)
+    assert batch.returncode == 0 and not batch.stderr, batch.stderr
+    return [subprocess.CompletedProcess(command, status, out, err)
+            for command, (status, out, err) in zip(commands, json.loads(batch.stdout))]
+
+
 def parse_cli(*args: str):
     """argparse Namespace of the bag subcommands (in-process)."""
     from cable_buoy_ros.tools import bag_cli

@@ -12,7 +12,6 @@ import shutil
 import signal
 import subprocess
 import time
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +19,7 @@ import pytest
 import yaml
 
 from bag_helpers import (ANALYSIS_TOPICS, REPO, TAUT_PARAMS, cli_command, read_topics, run_cli,
-                         stamp_ns)
+                         run_cli_batch, stamp_ns)
 from cable_buoy_ros.bags.bag_io import BagError, BagReader, BagWriter, qos_sensor_data
 from cable_buoy_ros.monitor.cdr import equilibrium_from_message, equilibrium_stamp_ns
 from cable_buoy_ros.bags.replay import (OUTPUT_NAMES, ReplayConfig, config_from_params_file,
@@ -466,9 +465,7 @@ def test_other_user_errors_exit_2(bags, tmp_path):
         (["replay", bags["mcap"], "--csv", tmp_path / "x.csv", "--build-workers", "0"],
          "--build-workers"),
     ]
-    # independent processes: run side by side (each spends most of its second importing)
-    with ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as pool:
-        results = list(pool.map(lambda case: run_cli(*case[0]), cases))
+    results = run_cli_batch(*(args for args, _ in cases))
     for (args, text), result in zip(cases, results):
         assert result.returncode == 2, (args, result.stderr)
         assert len(result.stderr.strip().splitlines()) == 1, result.stderr

@@ -2,19 +2,18 @@
 
 import json
 import math
-import os
 import re
 import signal
 import subprocess
 import sys
 import time
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 import fe_reference as fe
+from bag_helpers import run_cli_batch
 from cable_buoy_ros.physics import (AnalysisSettings, SystemParameters, analyze,
                                     solve_equilibrium)
 from cable_buoy_ros.physics.equilibrium import compare_closed_form
@@ -219,9 +218,7 @@ def test_errors_are_one_line_exit_2(tmp_path):
         # below 1e-155, eq (30)'s axial terms overflowed into a spurious root (exit 0)
         (("modes", "--lambda-over-pi", "1", "--z1", "1", "--eps", "1e-160"), (">= 1e-100",)),
     ]
-    # independent processes: run side by side (each spends most of its second importing)
-    with ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as pool:
-        results = list(pool.map(lambda case: run(*case[0], check=False), cases))
+    results = run_cli_batch(*(args for args, _ in cases))
     for (args, words), result in zip(cases, results):
         assert_one_line_error(result, *words)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["heavy.yaml", "tiny.yaml",

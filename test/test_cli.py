@@ -257,7 +257,7 @@ def test_json_is_strict_for_infinite_values(tmp_path):
 def test_analyze_json_is_strict_where_the_closed_form_has_no_value(tmp_path):
     """A cable buoyant enough in a fast current: eq (20)'s squared tension is negative, so
     the closed form has no tension there -- null in the JSON (strict: no NaN), not valid, and
-    no warning on stderr."""
+    no warning on stderr; "none" in the table (a TypeError traceback before)."""
     params = tmp_path / "buoyant.yaml"
     params.write_text("/**:\n  ros__parameters:\n    cable.density: 900.0\n"
                       "    cable.diameter: 0.15\n")
@@ -271,6 +271,9 @@ def test_analyze_json_is_strict_where_the_closed_form_has_no_value(tmp_path):
     assert equilibrium["closed_form_tension_deviation"] is None
     assert equilibrium["closed_form_valid"] is False
     assert 0 < equilibrium["angle_anchor_deg"] < 90
+    table = run("analyze", "--params", params, "--current", "3")
+    assert table.stderr == ""
+    assert re.search(r"closed form NOT valid \(angle [0-9.e+-]+ %, tension none\)", table.stdout)
 
 
 def test_analyze_json_has_damping_ratios_aligned_with_the_frequencies():

@@ -74,16 +74,27 @@ def _closed_form_by_quadrature(system, speed, arc):
 
 
 # ----------------------------------------------------------- numerical equilibrium
+# refused: the curvature at the buoy times the interval is 1.37 to 22 rad (the lowest
+# frequencies were 2e-3 to 0.9 off those of 512 intervals, the buoy 0.09 to 5 % of L away)
+FAR_MORE_BUOYANT_REFUSED = {(500.0, 0.5, 3.0), (500.0, 5.0, 0.5), (500.0, 5.0, 1.5),
+                            (500.0, 5.0, 3.0), (1.0, 1.5, 3.0)}
+
+
 @pytest.mark.parametrize("density, diameter", [(900.0, 0.15), (500.0, 0.5), (500.0, 5.0),
                                                (1.0, 1.5)])
 @pytest.mark.parametrize("speed", (0.5, 1.5, 3.0))
 def test_a_cable_far_more_buoyant_than_the_buoy_matches_dop853(density, diameter, speed):
     """A cable whose buoyancy is up to 3500 times the buoy's net buoyancy turns within
     centimetres of the buoy; 32 RK4 steps diverged there (anchor angles of 1131 deg, NaN
-    frequencies), substeps that turn it by at most MAX_STEP_TURN follow DOP853."""
+    frequencies), substeps that turn it by at most MAX_STEP_TURN follow DOP853.  Where the
+    bend is sharper than the grid holds (MAX_INTERVAL_TURN), the equilibrium is refused."""
     system = _with(cable_density=density, cable_diameter=diameter)
     assert -system.cable_wet_weight_per_length * system.cable.length \
         > 0.7 * system.net_buoyancy
+    if (density, diameter, speed) in FAR_MORE_BUOYANT_REFUSED:
+        with pytest.raises(InfeasibleSystemError, match="rad over one interval"):
+            solve_equilibrium(system, speed)
+        return
     ref = Reference(system, speed)
     eq = solve_equilibrium(system, speed)
     arc = eq.arc_length
@@ -115,6 +126,71 @@ def test_table1_takes_one_rk4_step_per_interval_up_to_3_4_m_s(monkeypatch):
     solve_equilibrium(TABLE1, 3.5)
     solve_equilibrium(TABLE1, np.array([1.0, 3.5]))
     assert taken == [2, 1, 2]
+
+
+def _buoy_of_volume(volume, cable_density=1025.0):
+    """Table 1's cable (neutrally buoyant by default) under a 2 cm buoy of no mass."""
+    return _with(cable_density=cable_density, buoy_mass=0.0, buoy_diameter=0.02,
+                 buoy_volume=volume)
+
+
+@pytest.mark.parametrize("speed, volumes, refused", [
+    (2.0, (0.1, 0.03, 0.01), (0.003, 0.001)),
+    (5.0, (0.5, 0.1), (0.03, 0.01, 3e-4))])
+def test_a_bend_sharper_than_the_grid_is_refused_and_what_is_kept_converges(
+        speed, volumes, refused, monkeypatch):
+    """Ever weaker buoys on a neutrally buoyant cable: the cable's turn draws into the
+    interval next to the buoy.  Past MAX_INTERVAL_TURN (0.6 rad over one interval) the shape and
+    the models' interpolation between nodes fail: positions off by up to 14 % of L (a buoy
+    farther from the anchor than the cable is long), frequencies by a factor 40 and more (a
+    512-interval grid's against the 32 of every analysis).  Those are refused;
+    the lowest three frequencies of each model kept are within 1e-4 of 512 intervals'."""
+    from cable_buoy_ros.physics import analysis, equilibrium
+
+    for volume in refused:
+        with pytest.raises(InfeasibleSystemError, match="rad over one interval"):
+            solve_equilibrium(_buoy_of_volume(volume), speed)
+    solve = equilibrium.solve_equilibrium
+    for volume in volumes:
+        system = _buoy_of_volume(volume)
+        for model in ("variable_tension", "full"):
+            settings = AnalysisSettings(model=model, mode_count=3)
+            monkeypatch.setattr(analysis, "solve_equilibrium", solve)
+            grid = analyze(system, speed, 0.0, settings)
+            monkeypatch.setattr(analysis, "solve_equilibrium",
+                                lambda system, speed: solve(system, speed, steps=512))
+            fine = analyze(system, speed, 0.0, settings)
+            for family in ("in_plane_hz", "out_of_plane_hz"):
+                error = np.max(np.abs(getattr(grid, family) / getattr(fine, family) - 1))
+                assert error <= 1e-4, (volume, model, family, error)
+
+
+def test_a_buoyant_cable_under_an_almost_weightless_buoy(monkeypatch):
+    """Net buoyancy 5e-6 N under a buoyant cable: the bound on the turn asked 2.3 million RK4
+    steps an interval (two minutes an analysis, in slack water too).  Capped, slack water
+    is the straight vertical cable it is; any current bends the cable within micrometres of
+    the buoy, which the grid cannot hold: refused."""
+    from cable_buoy_ros.physics import equilibrium
+    system = _with(cable_density=500.0, buoy_mass=0.0, buoy_volume=0.0, buoy_diameter=0.001)
+    assert 0 < system.net_buoyancy < 1e-5
+    taken = []
+    integrate = equilibrium._integrate
+
+    def counting(*args):
+        taken.append(args[-1])
+        return integrate(*args)
+
+    monkeypatch.setattr(equilibrium, "_integrate", counting)
+    upright = solve_equilibrium(system, 0.0)
+    assert taken == [equilibrium.MAX_SUBSTEPS]
+    assert np.all(upright.angle == math.pi / 2)
+    assert np.max(np.abs(upright.horizontal)) < 1e-9
+    stretch = np.cumsum(np.r_[0.0, 0.5 * (upright.tension[1:] + upright.tension[:-1])
+                              * np.diff(upright.arc_length)]) / system.cable.axial_stiffness
+    assert np.allclose(upright.vertical, upright.arc_length + stretch, rtol=0, atol=1e-9)
+    for speed in (1e-3, 0.1, 1.0):
+        with pytest.raises(InfeasibleSystemError, match="too small against the load"):
+            solve_equilibrium(system, speed)
 
 
 @pytest.mark.parametrize("speed", (0.0, 0.25, 0.5, 1.0, 2.0, 3.0, 4.0))

@@ -44,6 +44,26 @@ MAX_STEP_TURN = 0.1
 """Largest turn of the cable [rad] one RK4 step may take (bounded at the buoy): an interval
 of the grid where it could turn more is integrated in as many substeps as keep it within."""
 
+MAX_SUBSTEPS = 2048
+"""Most RK4 steps per interval of the grid (the tests' buoyant cables take up to 1250).
+The bound on the turn can be far above the turn itself: a buoyant cable under a buoy of
+almost no net buoyancy stands straight up in slack water, where the bound asked 2.3
+million steps an interval (minutes).  Where the cap holds the steps, the equilibrium is
+accepted only if no interval turns the cable by more than MAX_STEP_TURN: then no step
+does, as the uncapped rule ensures."""
+
+MAX_INTERVAL_TURN = 0.6
+"""Largest bend of the cable [rad] over one interval of the grid, as its turn between two
+nodes and as the curvature at a node times the interval.  The shape between nodes, and the
+tension and angle the variable_tension and full models take between them, are interpolated
+from the nodes' angles and curvatures; where the cable bends more sharply than that (a buoy
+whose tension is small against the load on the cable: the bend is confined to a fraction
+of the interval next to it), they are wrong however well the nodes themselves are
+integrated.  Measured against 512 intervals (test_physics_equilibrium): the lowest
+frequencies of both models within 3e-4 up to 0.6 rad on every case tried but one (a cable
+of 1 kg/m^3 and 1.5 m, 3e-3 at 0.25 rad), 1e-3 to 0.9 beyond, and buoy positions off by up
+to 14 % of the cable's length."""
+
 
 @dataclass(frozen=True)
 class Equilibrium:
@@ -147,8 +167,10 @@ def solve_equilibrium(system: SystemParameters, speed, steps: int = DEFAULT_STEP
     Raises
     ------
     InfeasibleSystemError
-        If B - W does not exceed the cable weight in water, or if the current
-        pulls the cable down to the seabed (theta <= 0 at the anchor).
+        If B - W does not exceed the cable weight in water, if the current
+        pulls the cable down to the seabed (theta <= 0 at the anchor), or if the
+        cable bends by more than :data:`MAX_INTERVAL_TURN` over one interval of
+        the grid (a buoy too weak to hold it taut against the current).
     ParameterError
         If the speed is not finite or outside [0, 10] m/s.
     """
@@ -166,14 +188,15 @@ def solve_equilibrium(system: SystemParameters, speed, steps: int = DEFAULT_STEP
     # sweep gives each speed what it gets alone.
     if scalar:      # through math: 8x faster than numpy on 0-d arrays
         drag_per_length, tension_buoy = float(drag_per_length), float(tension_buoy)
-        substeps = max(1, math.ceil((abs(weight) + drag_per_length) / tension_buoy
-                                    * (interval / MAX_STEP_TURN)))
+        substeps = min(MAX_SUBSTEPS, max(1, math.ceil((abs(weight) + drag_per_length)
+                                                      / tension_buoy
+                                                      * (interval / MAX_STEP_TURN))))
         tension_profile, angle_profile = _integrate(
             math.sin, math.cos, weight, drag_per_length, tension_buoy, float(angle_buoy),
             interval, steps, substeps)
     else:
-        substeps = np.maximum(1, np.ceil((abs(weight) + drag_per_length) / tension_buoy
-                                         * (interval / MAX_STEP_TURN))).astype(int)
+        substeps = np.clip(np.ceil((abs(weight) + drag_per_length) / tension_buoy
+                                   * (interval / MAX_STEP_TURN)), 1, MAX_SUBSTEPS).astype(int)
         tension_profile = np.empty(speed_array.shape + (steps + 1,))
         angle_profile = np.empty_like(tension_profile)
         for count in np.unique(substeps):
@@ -187,8 +210,21 @@ def solve_equilibrium(system: SystemParameters, speed, steps: int = DEFAULT_STEP
             f"(anchor angle {np.degrees(np.min(angle_profile[..., 0])):.3g} deg <= 0): "
             "the taut cable-buoy model does not apply")
     arc_length = np.linspace(0.0, system.cable.length, steps + 1)
-    return _with_shape(system, speed if scalar else speed_array, arc_length, tension_profile,
-                       angle_profile, np.asarray(drag_per_length), buoy_drag)
+    equilibrium = _with_shape(system, speed if scalar else speed_array, arc_length,
+                              tension_profile, angle_profile, np.asarray(drag_per_length),
+                              buoy_drag)
+    bend = np.maximum(np.max(np.abs(np.diff(angle_profile, axis=-1)), axis=-1),
+                      np.max(np.abs(equilibrium.curvature), axis=-1) * interval)
+    limit = np.where(substeps == MAX_SUBSTEPS, MAX_STEP_TURN, MAX_INTERVAL_TURN)
+    refused = ~(bend <= limit)                         # NaN too: a capped RK4 diverged
+    if np.any(refused):
+        worst = np.unravel_index(np.argmax(refused), np.shape(refused))
+        raise InfeasibleSystemError(
+            f"at current speed {float(speed_array[worst]):.6g} m/s the cable bends by more "
+            f"than {float(limit[worst]):g} rad over one interval of the equilibrium's grid "
+            f"(L/{steps}): the buoy's tension, {float(np.asarray(tension_buoy)[worst]):.3g} "
+            "N, is too small against the load on the cable for the linear models")
+    return equilibrium
 
 
 def _integrate(sin, cos, weight, drag_per_length, tension, angle, interval, steps, substeps):

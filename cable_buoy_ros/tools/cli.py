@@ -94,6 +94,12 @@ def _analyze(args) -> int:
     return 0
 
 
+def _percent(fraction) -> str:
+    """A deviation as a percentage; "none" where the closed form has no value (its squared
+    tension, eq 20, negative: a buoyant cable in a fast current)."""
+    return "none" if fraction is None or not math.isfinite(fraction) else f"{100 * fraction:.3g} %"
+
+
 def _print_table(result) -> None:
     summary = result.to_dict()
     equilibrium = summary["equilibrium"]
@@ -107,8 +113,8 @@ def _print_table(result) -> None:
     print(f"buoy position      E {east:.3f}  N {north:.3f}  U {up:.3f} m")
     print(f"R_w                {equilibrium['weight_ratio']:.4g}   closed form "
           f"{'valid' if equilibrium['closed_form_valid'] else 'NOT valid'} (angle "
-          f"{100 * equilibrium['closed_form_angle_deviation']:.3g} %, tension "
-          f"{100 * equilibrium['closed_form_tension_deviation']:.3g} %)")
+          f"{_percent(equilibrium['closed_form_angle_deviation'])}, tension "
+          f"{_percent(equilibrium['closed_form_tension_deviation'])})")
     nondimensional = summary["nondimensional"]
     print(f"lambda/pi          {nondimensional['lambda_over_pi']:.4g}   z1 "
           f"{nondimensional['z1']:.4g}   eps {nondimensional['eps']:.4g}")

@@ -29,6 +29,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "test"))
 import rclpy_messages as messages  # noqa: E402
 from cable_buoy_ros.tools.cli import load_model  # noqa: E402
 from cable_buoy_ros.monitor.monitor import Monitor  # noqa: E402
+from cable_buoy_ros.ros.messages import current_from_twist  # noqa: E402
 
 GOALS_US = {"analysis_outputs": 15.0, "diagnostic_array": 10.0, "decode_twist_stamped": 2.0}
 BATCH = 1000
@@ -97,7 +98,7 @@ detail("  of which Analysis.anchor_load_enu",
 
 # ----------------------------------------------------------------- diagnostics
 monitor = Monitor(start_ns=0)
-monitor.receive_current(1.0, 0.3, 5_000_000_000, 5_000_000_000)
+monitor.on_current(1.0, 0.3, 5_000_000_000, 5_000_000_000)
 status = monitor.status(5_100_000_000)
 name = "mooring_monitor: cable-buoy mooring"
 print(f"diagnostics: {len(status.values)} key/values, "
@@ -116,5 +117,5 @@ twist.twist.linear.x, twist.twist.linear.y = 0.8, -0.3
 data = serialize_message(twist)
 report("decode_twist_stamped",
        best_us(lambda: cdr.decode_twist_stamped(data), 100_000),
-       best_us(lambda: messages.current_from_twist(deserialize_message(data, TwistStamped)),
+       best_us(lambda: current_from_twist(deserialize_message(data, TwistStamped)),
                10_000))

@@ -111,6 +111,40 @@ def test_live_node_fed_by_bag_player_matches_offline_replay(storage, minutes, tm
     assert len(live["/diagnostics"]) >= len(offline_changes)
 
 
+def test_the_recorder_stamps_what_came_before_the_clock_with_the_time_that_followed(tmp_path,
+                                                                                     ros):
+    """On simulation time a message received before the first /clock (the node's start-up
+    status, in the demo) was written at time 0: the bag began in 1970 and lasted 54 years.
+    It is written, in order, with the time of the next message."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rosgraph_msgs.msg import Clock
+    from std_msgs.msg import String
+
+    recorder = BagRecorder(_sim_node(ros, "test_recorder"), tmp_path / "bag",
+                           {"/status_text": "std_msgs/msg/String"})
+    text = ros.publisher(String, "/status_text", QoSProfile(depth=10))
+    clock = ros.publisher(Clock, "/clock",
+                          QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+    try:
+        ros.spin_until(recorder.matched, 20.0, "recorder matched")
+        text.publish(String(data="before the clock"))
+        ros.spin_until(lambda: recorder.counts["/status_text"] == 1, 10.0, "first message")
+        start = Clock()
+        start.clock.sec = 1_717_200_000
+        # /clock is best effort: published until the recorder's node has taken it
+        ros.spin_until(lambda: clock.publish(start) or
+                       recorder.node.get_clock().now().nanoseconds > 0, 20.0, "/clock")
+        text.publish(String(data="after"))
+        ros.spin_until(lambda: recorder.counts["/status_text"] == 2, 10.0, "second message")
+    except BaseException:
+        recorder.abort()
+        raise
+    recorder.close()
+    recorded = read_topics(tmp_path / "bag", ["/status_text"])["/status_text"]
+    assert [m.data for _, m in recorded] == ["before the clock", "after"]
+    assert recorded[0][0] == recorded[1][0] == 1_717_200_000 * 10**9
+
+
 def test_bag_player_clock_qos_and_clean_ctrl_c(tmp_path, ros, ros_domain):
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rosgraph_msgs.msg import Clock

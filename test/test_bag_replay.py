@@ -431,11 +431,13 @@ def test_other_user_errors_exit_2(bags, tmp_path):
     held = _copy(bags["sqlite3"], tmp_path / "holder" / "in")
     before = {p.name: p.read_bytes() for p in held.iterdir()}
     cases = [
-        (["replay", bags["mcap"], tmp_path / "exists"], "exists already"),
+        (["replay", bags["mcap"], tmp_path / "exists"], "exists already (remove it, choose "
+                                                         "another name or --force)"),
         # each once lost data: an existing CSV replaced without --force, the input bag's
         # own file overwritten by the CSV, the directory holding the input deleted by
         # --force, a directory of other things (or ".") replaced by a bag
-        (["replay", bags["mcap"], "--csv", old_csv], "exists already"),
+        (["replay", bags["mcap"], "--csv", old_csv], "exists already (remove it, choose "
+                                                      "another name or --force)"),
         (["replay", held, "--csv", _storage_file(held), "--force"], "overwrite the input"),
         (["replay", held, tmp_path / "holder", "--force"], "holds the input"),
         (["replay", bags["mcap"], tmp_path / "exists", "--force"], "is not a bag"),

@@ -238,6 +238,18 @@ def test_a_signal_while_the_command_imports_is_exit_130(sig):
     assert process.returncode == 130 and "Traceback" not in stderr, stderr
 
 
+def test_a_reader_gone_ends_the_command_quietly():
+    """``cable-buoy analyze | head -3``: the pipe closed before the output is written ends the
+    command with the status of a writer killed by SIGPIPE (141, as cat's), no message (it
+    printed "error: [Errno 32] Broken pipe", exit 2)."""
+    process = subprocess.Popen(CLI + ["analyze", "--current", "1"], stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)
+    process.stdout.close()
+    stderr = process.stderr.read()
+    assert process.wait(timeout=120) == 141, stderr
+    assert stderr == ""
+
+
 def test_json_is_strict_for_infinite_values(tmp_path):
     """A neutrally buoyant cable's weight ratio and ``--z1 inf`` are infinite: null in the
     JSON (it printed Infinity, which JSON.parse refuses)."""

@@ -527,7 +527,7 @@ class BagWriter:
         self.compress = compress
         self.overwrite = overwrite
         if self.path.exists() and not overwrite:
-            raise BagError("output exists already (remove it or choose another name)",
+            raise BagError("output exists already (remove it, choose another name or --force)",
                            path=self.path)
         if self.path.exists() and not _is_bag_directory(self.path):
             # --force replaces a bag, never a file or a directory of other things ("." too)

@@ -8,8 +8,11 @@ exception leaves nothing behind).
 
 Bag timestamps are the receive time on the recording node's clock; with
 ``use_sim_time`` that is the simulation time published on ``/clock`` (as
-``ros2 bag record --use-sim-time``).  The node's outputs carry their own
-stamps in their headers where the message type has one.
+``ros2 bag record --use-sim-time``).  A message received before the first
+``/clock`` (the clock reads 0: a node's start-up status, say) is written, in
+order, when the next message comes, with that message's time: stamped 0, it made
+a bag of a few minutes start in 1970 and last 54 years.  The node's outputs
+carry their own stamps in their headers where the message type has one.
 """
 
 from __future__ import annotations
@@ -55,6 +58,7 @@ class BagRecorder:
         self._writer.open()
         self._subs = []
         self._closed = False
+        self._before_clock: list[tuple[str, bytes]] = []
         offered = dict(offered or {})
         try:
             for topic, msgtype in topics.items():
@@ -74,8 +78,14 @@ class BagRecorder:
             with self._lock:
                 if self._closed:
                     return
-                self._writer.write(topic, stamp, data)
                 self.counts[topic] += 1
+                if stamp == 0:            # simulation time, before the first /clock
+                    self._before_clock.append((topic, data))
+                    return
+                for early_topic, early_data in self._before_clock:
+                    self._writer.write(early_topic, stamp, early_data)
+                self._before_clock.clear()
+                self._writer.write(topic, stamp, data)
         return on_message
 
     def publisher_counts(self) -> dict[str, int]:
@@ -100,6 +110,9 @@ class BagRecorder:
         """Stop recording and move the finished bag into place."""
         with self._lock:
             self._closed = True
+            for topic, data in self._before_clock:   # the clock never came: time 0 it is
+                self._writer.write(topic, 0, data)
+            self._before_clock.clear()
         self._destroy_subscriptions()
         return self._writer.close()
 

@@ -9,6 +9,8 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import signal
 import sys
 
 from cable_buoy_ros.bags.bag_io import BagError
@@ -188,7 +190,8 @@ def build_parser() -> argparse.ArgumentParser:
     analyze_parser.add_argument("--params", default=default_params,
                                 help=f"ROS params file (default {default_params})")
     analyze_parser.add_argument("--current", nargs="+", type=_number, default=[1.0],
-                                metavar="V", help="SPEED (towards east) or VE VN [m/s]")
+                                metavar="V",
+                                help="SPEED (towards east) or VE VN [m/s] (default: 1 m/s east)")
     analyze_parser.add_argument("--model", choices=MODELS)
     analyze_parser.add_argument("--modes", type=int, help="number of modes per family")
     analyze_parser.add_argument("--json", action="store_true")
@@ -220,7 +223,14 @@ def main(argv=None) -> int:
     try:
         args = build_parser().parse_args(argv)
         limit_blas_threads()  # the replay applies its params file's blas_threads itself
-        return args.run(args)
+        status = args.run(args)
+        sys.stdout.flush()    # a reader gone (| head) is met here, not at the exit
+        return status
+    except BrokenPipeError:
+        # the reader has what it wanted: end quietly, as cat and grep do, and keep the
+        # interpreter's own flush at exit from meeting the closed pipe again
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 128 + signal.SIGPIPE
     except (CliError, ParameterError, InfeasibleSystemError,
             ParamsFileError, BagError, OSError) as error:
         print(f"cable-buoy: error: {error}", file=sys.stderr)

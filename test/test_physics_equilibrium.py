@@ -75,9 +75,13 @@ def _closed_form_by_quadrature(system, speed, arc):
 
 # ----------------------------------------------------------- numerical equilibrium
 # refused: the curvature at the buoy times the interval is 1.37 to 22 rad (the lowest
-# frequencies were 2e-3 to 0.9 off those of 512 intervals, the buoy 0.09 to 5 % of L away)
-FAR_MORE_BUOYANT_REFUSED = {(500.0, 0.5, 3.0), (500.0, 5.0, 0.5), (500.0, 5.0, 1.5),
-                            (500.0, 5.0, 3.0), (1.0, 1.5, 3.0)}
+# frequencies were 2e-3 to 0.9 off those of 512 intervals, the buoy 0.09 to 5 % of L away);
+# the 5 m cable's buoyancy, 4 MN, stretches Table 1's EA by 131 % in slack water already
+FAR_MORE_BUOYANT_REFUSED = {(500.0, 0.5, 3.0): "rad over one interval",
+                            (1.0, 1.5, 3.0): "rad over one interval",
+                            (500.0, 5.0, 0.5): "strain P/EA reaches 1.31",
+                            (500.0, 5.0, 1.5): "strain P/EA reaches 1.31",
+                            (500.0, 5.0, 3.0): "strain P/EA reaches 1.31"}
 
 
 @pytest.mark.parametrize("density, diameter", [(900.0, 0.15), (500.0, 0.5), (500.0, 5.0),
@@ -87,12 +91,14 @@ def test_a_cable_far_more_buoyant_than_the_buoy_matches_dop853(density, diameter
     """A cable whose buoyancy is up to 3500 times the buoy's net buoyancy turns within
     centimetres of the buoy; 32 RK4 steps diverged there (anchor angles of 1131 deg, NaN
     frequencies), substeps that turn it by at most MAX_STEP_TURN follow DOP853.  Where the
-    bend is sharper than the grid holds (MAX_INTERVAL_TURN), the equilibrium is refused."""
+    bend is sharper than the grid holds (MAX_INTERVAL_TURN), or the cable stretches past
+    MAX_STRAIN, the equilibrium is refused."""
     system = _with(cable_density=density, cable_diameter=diameter)
     assert -system.cable_wet_weight_per_length * system.cable.length \
         > 0.7 * system.net_buoyancy
     if (density, diameter, speed) in FAR_MORE_BUOYANT_REFUSED:
-        with pytest.raises(InfeasibleSystemError, match="rad over one interval"):
+        with pytest.raises(InfeasibleSystemError,
+                           match=FAR_MORE_BUOYANT_REFUSED[density, diameter, speed]):
             solve_equilibrium(system, speed)
         return
     ref = Reference(system, speed)
@@ -163,6 +169,27 @@ def test_a_bend_sharper_than_the_grid_is_refused_and_what_is_kept_converges(
             for family in ("in_plane_hz", "out_of_plane_hz"):
                 error = np.max(np.abs(getattr(grid, family) / getattr(fine, family) - 1))
                 assert error <= 1e-4, (volume, model, family, error)
+
+
+def test_a_cable_stretched_past_the_strain_of_any_rope_is_refused():
+    """MAX_STRAIN (0.3): a soft cable under Table 1's buoy is refused for its slack-water
+    strain by the parameter check (EA = 2000 N: 0.57, where the full model's damping ratios
+    went negative elsewhere), and by the equilibrium where the current's drag on the buoy
+    adds tension past it."""
+    from cable_buoy_ros.physics import MAX_STRAIN
+    net = TABLE1.net_buoyancy
+    with pytest.raises(InfeasibleSystemError, match=r"in slack water .* strain P/EA reaches 0.57"):
+        _with(cable_axial_stiffness=2000.0).check_feasible()
+    soft = _with(cable_axial_stiffness=net / (0.98 * MAX_STRAIN))
+    soft.check_feasible()
+    slack = solve_equilibrium(soft, 0.0)
+    assert np.max(slack.tension) / soft.cable.axial_stiffness == pytest.approx(0.98 * MAX_STRAIN)
+    # at 2 m/s the buoy's drag (about 230 N) raises its tension by 2 %: 0.3005
+    assert math.hypot(net, soft.buoy_drag(2.0)) / soft.cable.axial_stiffness > MAX_STRAIN
+    with pytest.raises(InfeasibleSystemError, match="at current speed 2 m/s .* strain"):
+        solve_equilibrium(soft, 2.0)
+    with pytest.raises(InfeasibleSystemError, match="at current speed 2 m/s .* strain"):
+        analyze(soft, 2.0, 0.0, AnalysisSettings(model="full"))
 
 
 def test_a_buoyant_cable_under_an_almost_weightless_buoy(monkeypatch):

@@ -15,9 +15,9 @@ from .full import (FULL_MODE_COUNT, FullModes, full_modes, linearised_matrices, 
 from .modes import (InPlaneRoots, ModalParameters, in_plane_brackets, in_plane_characteristic,
                     in_plane_eigenvalues, in_plane_mode_shape, modal_parameters,
                     out_of_plane_characteristic, out_of_plane_eigenvalues, out_of_plane_mode_shape)
-from .parameters import (MAX_MASS_RATIO, MODELS, PARAMETER_SPECS, TABLE1_BUOY_VOLUME,
-                         AnalysisSettings, BuoyParameters, CableParameters, InfeasibleSystemError,
-                         ParameterError, ParameterSpec, SystemParameters,
+from .parameters import (MAX_MASS_RATIO, MAX_STRAIN, MODELS, PARAMETER_SPECS,
+                         TABLE1_BUOY_VOLUME, AnalysisSettings, BuoyParameters, CableParameters,
+                         InfeasibleSystemError, ParameterError, ParameterSpec, SystemParameters,
                          settings_from_mapping, system_from_mapping, to_mapping)
 from .speed_table import PIECE_AFTER, SpeedTable, TableOnDemand
 from .variable_tension import default_basis_size, variable_tension_eigenvalues
@@ -34,7 +34,8 @@ __all__ = [
     "InPlaneRoots", "ModalParameters", "in_plane_brackets", "in_plane_characteristic",
     "in_plane_eigenvalues", "in_plane_mode_shape", "modal_parameters",
     "out_of_plane_characteristic", "out_of_plane_eigenvalues", "out_of_plane_mode_shape",
-    "MAX_MASS_RATIO", "MODELS", "PARAMETER_SPECS", "TABLE1_BUOY_VOLUME", "AnalysisSettings",
+    "MAX_MASS_RATIO", "MAX_STRAIN", "MODELS", "PARAMETER_SPECS", "TABLE1_BUOY_VOLUME",
+    "AnalysisSettings",
     "BuoyParameters", "CableParameters", "InfeasibleSystemError", "ParameterError",
     "ParameterSpec", "SystemParameters", "settings_from_mapping", "system_from_mapping", "to_mapping",
     "PIECE_AFTER", "SpeedTable", "TableOnDemand", "default_basis_size",

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .parameters import InfeasibleSystemError, ParameterError, SystemParameters
+from .parameters import InfeasibleSystemError, ParameterError, SystemParameters, check_strain
 
 __all__ = [
     "MAX_CURRENT_SPEED",
@@ -170,7 +170,8 @@ def solve_equilibrium(system: SystemParameters, speed, steps: int = DEFAULT_STEP
         If B - W does not exceed the cable weight in water, if the current
         pulls the cable down to the seabed (theta <= 0 at the anchor), or if the
         cable bends by more than :data:`MAX_INTERVAL_TURN` over one interval of
-        the grid (a buoy too weak to hold it taut against the current).
+        the grid (a buoy too weak to hold it taut against the current), or if its
+        strain exceeds :data:`~cable_buoy_ros.physics.parameters.MAX_STRAIN`.
     ParameterError
         If the speed is not finite or outside [0, 10] m/s.
     """
@@ -224,6 +225,10 @@ def solve_equilibrium(system: SystemParameters, speed, steps: int = DEFAULT_STEP
             f"than {float(limit[worst]):g} rad over one interval of the equilibrium's grid "
             f"(L/{steps}): the buoy's tension, {float(np.asarray(tension_buoy)[worst]):.3g} "
             "N, is too small against the load on the cable for the linear models")
+    largest = np.max(tension_profile, axis=-1)
+    worst = np.unravel_index(np.argmax(largest), np.shape(largest))
+    check_strain(system, float(largest[worst]),
+                 f"at current speed {float(speed_array[worst]):.6g} m/s")
     return equilibrium
 
 

@@ -31,6 +31,7 @@ __all__ = [
     "AnalysisSettings",
     "MODELS",
     "MAX_MASS_RATIO",
+    "MAX_STRAIN",
     "TABLE1_BUOY_VOLUME",
     "system_from_mapping",
     "settings_from_mapping",
@@ -151,6 +152,15 @@ z_1 = 1e3, 6e-10 at 1e4, 6e-8 at 1e5, 1e-5 at 1e6, and none of the digits from 1
 z_1 = 3.4; a 100 t buoy displacing twice its mass on 50 m of 6 mm fibre line, 7.1e4 (and
 1 MN of net buoyancy on a line that breaks at tens of kN).  Combinations of in-range
 parameters reach beyond (a heavy buoy on a short, light line)."""
+
+
+MAX_STRAIN = 0.3
+"""Largest elastic strain P / EA of the cable anywhere along it.  The models take a
+linearly elastic cable; 30 % is about the breaking strain of nylon rope, the stretchiest
+mooring line (polyester breaks at 10-15 %, steel wire and chain at a few per cent), so no
+real line is past it.  In-range parameters reached strains of 0.6 to 1e15 (EA of 1e-12 to
+2000 N under Table 1's buoy), where the full model gave negative and 1e8 damping ratios
+and the others frequencies 10-28 times its own.  Table 1: 3.7e-4."""
 
 
 # Table 1 buoy: 50 kg, volume chosen so that (rho_f V_B - M) g = 5 m_e g L.
@@ -371,6 +381,20 @@ class SystemParameters:
                 f"net buoyancy B - W = {self.net_buoyancy:.6g} N does not exceed the cable's "
                 f"weight in water m_e g L = {cable_weight:.6g} N: the cable cannot stay taut "
                 f"(R_w = {self.weight_ratio:.4g} <= 1)")
+        # in slack water the cable stands upright: its tension is largest at the buoy, or
+        # at the anchor for a buoyant cable (which adds its buoyancy on the way down)
+        check_strain(self, self.net_buoyancy + max(0.0, -cable_weight), "in slack water")
+
+
+def check_strain(system: "SystemParameters", tension: float, where: str) -> None:
+    """Raise InfeasibleSystemError if ``tension`` [N] strains the cable by more than
+    :data:`MAX_STRAIN`; ``where`` says when, for the message."""
+    strain = float(tension) / system.cable.axial_stiffness
+    if not strain <= MAX_STRAIN:
+        raise InfeasibleSystemError(
+            f"{where} the cable's strain P/EA reaches {strain:.3g}, more than {MAX_STRAIN:g} "
+            "(about the breaking strain of nylon rope): the models' linearly elastic cable "
+            "does not apply (cable.axial_stiffness, or the buoy's net buoyancy)")
 
 
 @dataclass(frozen=True)

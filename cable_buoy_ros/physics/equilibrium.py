@@ -14,11 +14,13 @@ and the arc length on the last one.
 from __future__ import annotations
 
 import math
+import operator
 from dataclasses import dataclass
 
 import numpy as np
 
-from .parameters import InfeasibleSystemError, ParameterError, SystemParameters, check_strain
+from .parameters import (MAX_STRAIN, InfeasibleSystemError, ParameterError, SystemParameters,
+                         check_strain)
 
 __all__ = [
     "MAX_CURRENT_SPEED",
@@ -211,24 +213,36 @@ def solve_equilibrium(system: SystemParameters, speed, steps: int = DEFAULT_STEP
             f"(anchor angle {np.degrees(np.min(angle_profile[..., 0])):.3g} deg <= 0): "
             "the taut cable-buoy model does not apply")
     arc_length = np.linspace(0.0, system.cable.length, steps + 1)
+    stiffness = system.cable.axial_stiffness
     equilibrium = _with_shape(system, speed if scalar else speed_array, arc_length,
                               tension_profile, angle_profile, np.asarray(drag_per_length),
                               buoy_drag)
-    bend = np.maximum(np.max(np.abs(np.diff(angle_profile, axis=-1)), axis=-1),
-                      np.max(np.abs(equilibrium.curvature), axis=-1) * interval)
-    limit = np.where(substeps == MAX_SUBSTEPS, MAX_STEP_TURN, MAX_INTERVAL_TURN)
-    refused = ~(bend <= limit)                         # NaN too: a capped RK4 diverged
-    if np.any(refused):
-        worst = np.unravel_index(np.argmax(refused), np.shape(refused))
+    if scalar:      # through floats, as the integration: 5 us, not 30 through numpy
+        angles = angle_profile.tolist()
+        bend = max(max(map(abs, map(operator.sub, angles[1:], angles[:-1]))),
+                   max(map(abs, equilibrium.curvature.tolist())) * interval)
+        largest = max(tension_profile.tolist())
+        limit = MAX_STEP_TURN if substeps == MAX_SUBSTEPS else MAX_INTERVAL_TURN
+        bent, strained = not bend <= limit, not largest <= MAX_STRAIN * stiffness
+    else:
+        bend = np.maximum(np.abs(np.diff(angle_profile, axis=-1)).max(axis=-1),
+                          np.abs(equilibrium.curvature).max(axis=-1) * interval)
+        largest = tension_profile.max(axis=-1)
+        limit = np.where(substeps == MAX_SUBSTEPS, MAX_STEP_TURN, MAX_INTERVAL_TURN)
+        bent = not (bend <= limit).all()
+        strained = not (largest <= MAX_STRAIN * stiffness).all()
+    if bent:                                           # NaN too: a capped RK4 diverged
+        worst = np.unravel_index(np.argmax(~(bend <= limit)), np.shape(bend))
         raise InfeasibleSystemError(
             f"at current speed {float(speed_array[worst]):.6g} m/s the cable bends by more "
-            f"than {float(limit[worst]):g} rad over one interval of the equilibrium's grid "
-            f"(L/{steps}): the buoy's tension, {float(np.asarray(tension_buoy)[worst]):.3g} "
-            "N, is too small against the load on the cable for the linear models")
-    largest = np.max(tension_profile, axis=-1)
-    worst = np.unravel_index(np.argmax(largest), np.shape(largest))
-    check_strain(system, float(largest[worst]),
-                 f"at current speed {float(speed_array[worst]):.6g} m/s")
+            f"than {float(np.asarray(limit)[worst]):g} rad over one interval of the "
+            f"equilibrium's grid (L/{steps}): the buoy's tension, "
+            f"{float(np.asarray(tension_buoy)[worst]):.3g} N, is too small against the load "
+            "on the cable for the linear models")
+    if strained:
+        worst = np.unravel_index(np.argmax(largest), np.shape(largest))
+        check_strain(system, float(np.asarray(largest)[worst]),
+                     f"at current speed {float(speed_array[worst]):.6g} m/s")
     return equilibrium
 
 

@@ -952,3 +952,24 @@ def test_damped_poles_of_moordyn_are_roots_of_the_full_model():
                 assert abs(ratio[nearest] - pole["damping_ratio"]) < tolerance
                 compared += 1
     print(f"  {compared} poles compared")
+
+
+def test_where_variable_tension_falls_below_the_full_models_last_mode_it_is_refused():
+    """An 800 m line of 30 kg/m^3 under a 0.01 L buoy (tension 977-fold from anchor to buoy,
+    found by an edge scan): variable_tension's mode 17 lies below the full model's mode 16,
+    where the two are joined.  Put in order, it took mode 16's place with a NaN damping ratio
+    (the full model's mode 16, damping ratio 0.0817, became mode 17); now refused, naming the
+    disagreement."""
+    from cable_buoy_ros.physics import InfeasibleSystemError, settings_from_mapping
+    from cable_buoy_ros.physics import system_from_mapping
+    mapping = {"cable.length": 800.0, "cable.diameter": 0.004, "cable.density": 30.0,
+               "cable.normal_drag_coefficient": 0.01, "buoy.mass": 0.0, "buoy.diameter": 0.003,
+               "buoy.volume": 1e-5, "gravity": 1.0, "modes.count": 30}
+    system, settings = system_from_mapping(mapping), settings_from_mapping(mapping)
+    # neither side is resolved there: the full model's mode 16 is 0.1499 Hz against 0.1370
+    # at resolution 90, variable_tension's mode 17 falls from 0.156 to 0.148 Hz as its
+    # basis grows from 17 to 96 functions
+    assert full_modes(system, solve_equilibrium(system, 0.05)).in_plane_hz[15] \
+        == pytest.approx(0.149944, rel=1e-5)
+    with pytest.raises(InfeasibleSystemError, match="in-plane mode 17 of variable_tension"):
+        analyze(system, 0.05, 0.0, settings)

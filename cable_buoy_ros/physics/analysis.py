@@ -539,13 +539,20 @@ def model_spectrum(system: SystemParameters, settings: AnalysisSettings,
     if count > resolved:
         in_plane, out_of_plane = variable_tension_eigenvalues(system, equilibrium, count)
         above = np.full(count - resolved, np.nan)
-        for spectrum, eta in zip(spectra, (in_plane, out_of_plane)):
+        for family, spectrum, eta in zip(FAMILIES, spectra, (in_plane, out_of_plane)):
             hz = np.concatenate([spectrum[0], eta[resolved:] * frequency_scale])
-            ratio = np.concatenate([spectrum[1], above])
-            if np.any(np.diff(hz) <= 0.0):     # not met in any test: the switch is 0.1 % off
-                order = np.argsort(hz, kind="stable")
-                hz, ratio = hz[order], ratio[order]
-            spectrum[:] = hz, ratio
+            # Table 1: the switch is 0.1 % off, a fourteenth of the modes' spacing there.
+            # Put in order, variable_tension's modes moved into the full model's and took
+            # mode numbers and damping ratios (NaN) that were not theirs.
+            if not hz[resolved] > hz[resolved - 1]:
+                raise InfeasibleSystemError(
+                    f"{family.replace('_', '-')} mode {resolved + 1} of variable_tension, "
+                    f"{hz[resolved]:.6g} Hz, is not above mode {resolved} of the full model, "
+                    f"{hz[resolved - 1]:.6g} Hz: the models disagree by more than a mode's "
+                    f"spacing where the cable's tension varies "
+                    f"{np.max(equilibrium.tension) / np.min(equilibrium.tension):.3g}-fold "
+                    "along it, and the spectrum above the full model's is not resolved")
+            spectrum[:] = hz, np.concatenate([spectrum[1], above])
     shapes = tuple(full.shapes(family)[:settings.mode_count] for family in FAMILIES)
     return ((spectra[0][0], spectra[1][0]), (spectra[0][1], spectra[1][1]), shapes)
 

@@ -170,7 +170,7 @@ def solve_equilibrium(system: SystemParameters, speed, steps: int = DEFAULT_STEP
     ------
     InfeasibleSystemError
         If B - W does not exceed the cable weight in water, if the current
-        pulls the cable down to the seabed (theta <= 0 at the anchor), or if the
+        pulls the cable down to the seabed (theta <= 0 at the anchor), if the
         cable bends by more than :data:`MAX_INTERVAL_TURN` over one interval of
         the grid (a buoy too weak to hold it taut against the current), or if its
         strain exceeds :data:`~cable_buoy_ros.physics.parameters.MAX_STRAIN`.

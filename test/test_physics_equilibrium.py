@@ -220,6 +220,21 @@ def test_a_buoyant_cable_under_an_almost_weightless_buoy(monkeypatch):
             solve_equilibrium(system, speed)
 
 
+def test_a_diverged_capped_integration_is_a_bend_not_the_seabed():
+    """An edge scan's 793 m, 1.6 m thick line of 41 kg/m^3 in water of 463 kg/m^3 under a
+    1 L buoy, at 5 m/s: the capped RK4 diverged, and the refusal read "reaches the seabed
+    (anchor angle -5e+03 deg)"; it is the bend's."""
+    system = _with(cable_length=793.0, cable_diameter=1.616, cable_density=40.78,
+                   cable_added_mass_coefficient=0.0, cable_normal_drag_coefficient=0.02,
+                   buoy_mass=0.0, buoy_diameter=1.4, buoy_volume=0.00106,
+                   buoy_drag_coefficient=0.0)
+    system = replace(system, water_density=462.6, gravity=0.1315)
+    with pytest.raises(InfeasibleSystemError, match="bends by more than 0.1 rad"):
+        solve_equilibrium(system, 5.0)
+    with pytest.raises(InfeasibleSystemError, match="bends by more than 0.1 rad"):
+        solve_equilibrium(system, np.array([5.0, 5.0]))
+
+
 @pytest.mark.parametrize("speed", (0.0, 0.25, 0.5, 1.0, 2.0, 3.0, 4.0))
 def test_numerical_equilibrium_matches_dop853(speed, references):
     ref = references[speed]

@@ -207,6 +207,16 @@ def solve_equilibrium(system: SystemParameters, speed, steps: int = DEFAULT_STEP
             tension_profile[chosen], angle_profile[chosen] = _integrate(
                 np.sin, np.cos, weight, drag_per_length[chosen], tension_buoy[chosen],
                 angle_buoy[chosen], interval, steps, int(count))
+    if scalar:      # through floats, as the integration: 5 us, not 30 through numpy
+        angles = angle_profile.tolist()
+        limit = MAX_STEP_TURN if substeps == MAX_SUBSTEPS else MAX_INTERVAL_TURN
+        diverged = diverging = not max(map(abs, angles)) <= math.pi       # NaN too
+    else:
+        limit = np.where(substeps == MAX_SUBSTEPS, MAX_STEP_TURN, MAX_INTERVAL_TURN)
+        diverging = ~(np.abs(angle_profile) <= math.pi).all(axis=-1)
+        diverged = diverging.any()
+    if diverged:           # a capped RK4 (its anchor angle read -5e3 deg: not the seabed)
+        _refuse_bend(speed_array, limit, tension_buoy, steps, diverging)
     if np.any(angle_profile[..., 0] <= 0.0) or np.any(tension_profile[..., 0] <= 0.0):
         raise InfeasibleSystemError(
             f"at current speed {speed!r} m/s the cable reaches the seabed "
@@ -217,33 +227,35 @@ def solve_equilibrium(system: SystemParameters, speed, steps: int = DEFAULT_STEP
     equilibrium = _with_shape(system, speed if scalar else speed_array, arc_length,
                               tension_profile, angle_profile, np.asarray(drag_per_length),
                               buoy_drag)
-    if scalar:      # through floats, as the integration: 5 us, not 30 through numpy
-        angles = angle_profile.tolist()
+    if scalar:
         bend = max(max(map(abs, map(operator.sub, angles[1:], angles[:-1]))),
                    max(map(abs, equilibrium.curvature.tolist())) * interval)
         largest = max(tension_profile.tolist())
-        limit = MAX_STEP_TURN if substeps == MAX_SUBSTEPS else MAX_INTERVAL_TURN
         bent, strained = not bend <= limit, not largest <= MAX_STRAIN * stiffness
     else:
         bend = np.maximum(np.abs(np.diff(angle_profile, axis=-1)).max(axis=-1),
                           np.abs(equilibrium.curvature).max(axis=-1) * interval)
         largest = tension_profile.max(axis=-1)
-        limit = np.where(substeps == MAX_SUBSTEPS, MAX_STEP_TURN, MAX_INTERVAL_TURN)
         bent = not (bend <= limit).all()
         strained = not (largest <= MAX_STRAIN * stiffness).all()
-    if bent:                                           # NaN too: a capped RK4 diverged
-        worst = np.unravel_index(np.argmax(~(bend <= limit)), np.shape(bend))
-        raise InfeasibleSystemError(
-            f"at current speed {float(speed_array[worst]):.6g} m/s the cable bends by more "
-            f"than {float(np.asarray(limit)[worst]):g} rad over one interval of the "
-            f"equilibrium's grid (L/{steps}): the buoy's tension, "
-            f"{float(np.asarray(tension_buoy)[worst]):.3g} N, is too small against the load "
-            "on the cable for the linear models")
+    if bent:
+        _refuse_bend(speed_array, limit, tension_buoy, steps, ~(bend <= limit))
     if strained:
         worst = np.unravel_index(np.argmax(largest), np.shape(largest))
         check_strain(system, float(np.asarray(largest)[worst]),
                      f"at current speed {float(speed_array[worst]):.6g} m/s")
     return equilibrium
+
+
+def _refuse_bend(speed, limit, tension_buoy, steps, refused):
+    """Raise the InfeasibleSystemError of a bend past ``limit``, naming the first speed
+    ``refused`` marks."""
+    worst = np.unravel_index(np.argmax(refused), np.shape(refused))
+    raise InfeasibleSystemError(
+        f"at current speed {float(speed[worst]):.6g} m/s the cable bends by more than "
+        f"{float(np.asarray(limit)[worst]):g} rad over one interval of the equilibrium's grid "
+        f"(L/{steps}): the buoy's tension, {float(np.asarray(tension_buoy)[worst]):.3g} N, is "
+        "too small against the load on the cable for the linear models")
 
 
 def _integrate(sin, cos, weight, drag_per_length, tension, angle, interval, steps, substeps):

@@ -2,6 +2,7 @@
 
 import json
 import math
+import os
 import re
 import signal
 import subprocess
@@ -13,7 +14,7 @@ import numpy as np
 import pytest
 
 import fe_reference as fe
-from bag_helpers import run_cli_batch
+from bag_helpers import REPO, run_cli_batch
 from cable_buoy_ros.physics import (AnalysisSettings, SystemParameters, analyze,
                                     solve_equilibrium)
 from cable_buoy_ros.physics.equilibrium import compare_closed_form
@@ -236,6 +237,28 @@ def test_a_signal_while_the_command_imports_is_exit_130(sig):
     process.send_signal(sig)
     _, stderr = process.communicate(timeout=60)
     assert process.returncode == 130 and "Traceback" not in stderr, stderr
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_a_library_swallows_while_importing_still_ends_the_program(tmp_path, sig):
+    """A signal whose KeyboardInterrupt a bare ``except:`` swallows during the imports (fresh75:
+    the node came up and ran on after SIGINT 0.3 s into ``ros2 run``) still ends the console
+    script with the program's interrupted status, and its main() never runs."""
+    (tmp_path / "swallowing.py").write_text(
+        "import os, signal, time\n"
+        "try:\n"
+        f"    os.kill(os.getpid(), {int(sig)})\n"
+        "    time.sleep(5)\n"
+        "except:  # noqa: E722 -- as a library's import-time code may\n"
+        "    pass\n"
+        "def main():\n"
+        "    return 99\n")
+    result = subprocess.run(
+        [sys.executable, "-c", "import sys; from cable_buoy_ros.tools import entry_points; "
+                               "sys.exit(entry_points._run('swallowing', 7))"],
+        env={**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), str(REPO)])},
+        capture_output=True, text=True, timeout=60)
+    assert (result.returncode, result.stderr) == (7, "")
 
 
 def test_a_reader_gone_ends_the_command_quietly():

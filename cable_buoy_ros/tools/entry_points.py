@@ -16,22 +16,30 @@ import signal
 __all__ = ["mooring_monitor", "bag_player", "cable_buoy"]
 
 
-def _interrupt(signum, frame):
-    raise KeyboardInterrupt
-
-
 def _run(module: str, interrupted: int) -> int:
-    # SIGTERM as Ctrl-C during the imports, unless the parent had it ignored
-    terminate = signal.getsignal(signal.SIGTERM)
-    if terminate is signal.SIG_DFL:
-        signal.signal(signal.SIGTERM, _interrupt)
+    # SIGINT and SIGTERM (unless the parent had them ignored) raise KeyboardInterrupt during
+    # the imports, and are noted: a library's bare ``except:`` at import time can swallow
+    # the KeyboardInterrupt, and the node then started and ran on (fresh75)
+    received: list[int] = []
+
+    def interrupt(signum, frame):
+        received.append(signum)
+        raise KeyboardInterrupt
+
+    kept = {number: signal.getsignal(number) for number in (signal.SIGINT, signal.SIGTERM)}
+    for number, handler in kept.items():
+        if handler in (signal.default_int_handler, signal.SIG_DFL):
+            signal.signal(number, interrupt)
     try:
         main = importlib.import_module(module).main
     except KeyboardInterrupt:
         return interrupted
     finally:
-        if terminate is signal.SIG_DFL:
-            signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        for number, handler in kept.items():
+            if handler in (signal.default_int_handler, signal.SIG_DFL):
+                signal.signal(number, handler)
+    if received:
+        return interrupted
     return main()
 
 

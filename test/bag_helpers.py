@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import argparse
 import atexit
+import json
 import math
+import os
 import shutil
 import subprocess
 import sys
@@ -51,14 +53,19 @@ def cli_command(*args: str) -> list[str]:
     return [sys.executable, "-c", CLI_RUNNER, *map(str, args)]
 
 
-def run_cli(*args: str, env: dict | None = None, timeout: float = 300.0,
-            cwd: str | Path | None = None) -> subprocess.CompletedProcess:
-    import os
+def _with_repo_path(env: dict | None = None) -> dict:
+    """``env`` (default: this process's) with the repository first on PYTHONPATH."""
     environment = dict(os.environ if env is None else env)
     environment["PYTHONPATH"] = os.pathsep.join(
         [str(REPO)] + [p for p in environment.get("PYTHONPATH", "").split(os.pathsep) if p])
-    return subprocess.run(cli_command(*args), env=environment, cwd=cwd, capture_output=True,
-                          text=True, timeout=timeout, stdin=subprocess.DEVNULL)
+    return environment
+
+
+def run_cli(*args: str, env: dict | None = None, timeout: float = 300.0,
+            cwd: str | Path | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run(cli_command(*args), env=_with_repo_path(env), cwd=cwd,
+                          capture_output=True, text=True, timeout=timeout,
+                          stdin=subprocess.DEVNULL)
 
 
 # Many cable-buoy commands in one process, one after another, as if each were its own: its
@@ -90,14 +97,10 @@ CLI_BATCH_RUNNER = (
 def run_cli_batch(*commands, timeout: float = 300.0) -> list[subprocess.CompletedProcess]:
     """Each of ``commands`` (argument lists of ``cable-buoy``) run by :data:`CLI_BATCH_RUNNER`
     in one process, in order: one CompletedProcess each."""
-    import json
-    import os
     commands = [[str(a) for a in command] for command in commands]
-    environment = dict(os.environ)
-    environment["PYTHONPATH"] = os.pathsep.join(
-        [str(REPO)] + [p for p in environment.get("PYTHONPATH", "").split(os.pathsep) if p])
     batch = subprocess.run([sys.executable, "-c", CLI_BATCH_RUNNER], input=json.dumps(commands),
-                           env=environment, capture_output=True, text=True, timeout=timeout)
+                           env=_with_repo_path(), capture_output=True, text=True,
+                           timeout=timeout)
     assert batch.returncode == 0 and not batch.stderr, batch.stderr
     return [subprocess.CompletedProcess(command, status, out, err)
             for command, (status, out, err) in zip(commands, json.loads(batch.stdout))]

@@ -26,18 +26,18 @@ def _run(module: str, interrupted: int) -> int:
         received.append(signum)
         raise KeyboardInterrupt
 
-    kept = {number: signal.getsignal(number) for number in (signal.SIGINT, signal.SIGTERM)}
-    for number, handler in kept.items():
-        if handler in (signal.default_int_handler, signal.SIG_DFL):
-            signal.signal(number, interrupt)
+    handlers = {number: signal.getsignal(number) for number in (signal.SIGINT, signal.SIGTERM)}
+    replaced = {number: handler for number, handler in handlers.items()
+                if handler in (signal.default_int_handler, signal.SIG_DFL)}
+    for number in replaced:
+        signal.signal(number, interrupt)
     try:
         main = importlib.import_module(module).main
     except KeyboardInterrupt:
         return interrupted
     finally:
-        for number, handler in kept.items():
-            if handler in (signal.default_int_handler, signal.SIG_DFL):
-                signal.signal(number, handler)
+        for number, handler in replaced.items():
+            signal.signal(number, handler)
     if received:
         return interrupted
     return main()

@@ -134,10 +134,9 @@ def test_table1_takes_one_rk4_step_per_interval_up_to_3_4_m_s(monkeypatch):
     assert taken == [2, 1, 2]
 
 
-def _buoy_of_volume(volume, cable_density=1025.0):
-    """Table 1's cable (neutrally buoyant by default) under a 2 cm buoy of no mass."""
-    return _with(cable_density=cable_density, buoy_mass=0.0, buoy_diameter=0.02,
-                 buoy_volume=volume)
+def _buoy_of_volume(volume):
+    """Table 1's cable made neutrally buoyant, under a 2 cm buoy of no mass."""
+    return _with(cable_density=1025.0, buoy_mass=0.0, buoy_diameter=0.02, buoy_volume=volume)
 
 
 @pytest.mark.parametrize("speed, volumes, refused", [
@@ -146,11 +145,11 @@ def _buoy_of_volume(volume, cable_density=1025.0):
 def test_a_bend_sharper_than_the_grid_is_refused_and_what_is_kept_converges(
         speed, volumes, refused, monkeypatch):
     """Ever weaker buoys on a neutrally buoyant cable: the cable's turn draws into the
-    interval next to the buoy.  Past MAX_INTERVAL_TURN (0.6 rad over one interval) the shape and
-    the models' interpolation between nodes fail: positions off by up to 14 % of L (a buoy
-    farther from the anchor than the cable is long), frequencies by a factor 40 and more (a
-    512-interval grid's against the 32 of every analysis).  Those are refused;
-    the lowest three frequencies of each model kept are within 1e-4 of 512 intervals'."""
+    interval next to the buoy.  Past MAX_INTERVAL_TURN (0.6 rad over one interval) the shape
+    and the models' interpolation between nodes fail: positions off by up to 14 % of L (a
+    buoy farther from the anchor than the cable is long), frequencies by a factor 40 and more
+    (a 512-interval grid's against the 32 of every analysis).  Those are refused; the lowest
+    three frequencies of each model kept are within 1e-4 of 512 intervals'."""
     from cable_buoy_ros.physics import analysis, equilibrium
 
     for volume in refused:
